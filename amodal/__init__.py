@@ -1,0 +1,1 @@
+"""The ``amodal`` command line: a thin layer over datagen, converters, manifests and lacnet."""

@@ -1,0 +1,90 @@
+"""``amodal manifest info|validate|merge``: inspect, check and join datasets."""
+from __future__ import annotations
+
+import argparse
+import json
+
+from manifests.manifest import bucket_names, manifest_path, read_manifest
+
+
+def register(sub: argparse._SubParsersAction) -> None:
+    """Add ``manifest`` and its three actions."""
+    parser = sub.add_parser("manifest", help="inspect, validate and merge datasets",
+                            description="Inspect, validate and merge datasets in the unified format.")
+    actions = parser.add_subparsers(dest="action", metavar="ACTION", required=True)
+    info = actions.add_parser("info", help="counts, splits, image sizes, occlusion histogram",
+                              description="Print a dataset's counts, splits, image sizes and "
+                                          "occlusion histogram (from its manifest alone).")
+    info.add_argument("manifest", help="manifest.json, or the folder that holds it")
+    info.add_argument("--json", action="store_true", help="print the summary as JSON")
+    info.set_defaults(func=run_info)
+    val = actions.add_parser("validate", help="check checksums, layout, dtypes and masks",
+                             description="Check every shard's sha256, every dataset's shape and "
+                                         "dtype, that masks decode and that amodal masks contain "
+                                         "visible ones. Exit 1 and list each fault (shard and "
+                                         "image) if any.")
+    val.add_argument("manifest", help="manifest.json, or the folder that holds it")
+    val.set_defaults(func=run_validate)
+    mrg = actions.add_parser("merge", help="join datasets or the slices of a sharded job",
+                             description="Join datasets into one. Slices of one job "
+                                         "(generate --shard I/N) merge into exactly what one "
+                                         "machine would have written.")
+    mrg.add_argument("inputs", nargs="+", help="input manifests (or their folders)")
+    mrg.add_argument("--out", required=True, help="output folder (must not hold a dataset)")
+    mrg.set_defaults(func=run_merge)
+
+
+def summary(path: str) -> dict:
+    """Counts, splits, image sizes and occlusion histogram of a dataset."""
+    m = read_manifest(path)
+    stats = m["stats"]
+    return {
+        "name": m["name"], "manifest": str(manifest_path(path)),
+        "producer": m["producer"].get("tool", "?"),
+        "images": stats.get("num_images", 0), "instances": stats.get("num_instances", 0),
+        "occluded_instances": stats.get("num_occluded", 0), "shards": len(m["shards"]),
+        "bytes": sum(s["bytes"] for s in m["shards"]),
+        "splits": {k: len(v) for k, v in m["splits"].items()},
+        "image_sizes": stats.get("image_sizes", {}), "categories": stats.get("categories", {}),
+        "occlusion_histogram": {b: stats.get("occlusion_histogram", {}).get(b, 0) for b in bucket_names()},
+        "skipped": len(m.get("skipped", [])), "counters": stats.get("counters", {}),
+    }
+
+
+def run_info(args: argparse.Namespace) -> int:
+    s = summary(args.manifest)
+    if args.json:
+        print(json.dumps(s, indent=1))
+        return 0
+    print(f"{s['name']}  ({s['manifest']}, made by {s['producer']})")
+    print(f"  images {s['images']}, instances {s['instances']} ({s['occluded_instances']} occluded), "
+          f"{s['shards']} shards, {s['bytes'] / 1e6:.1f} MB")
+    print("  splits: " + (", ".join(f"{k} {v}" for k, v in s["splits"].items()) or "none"))
+    print("  image sizes: " + ", ".join(f"{k} ({v})" for k, v in s["image_sizes"].items()))
+    if len(s["categories"]) > 1:
+        print("  classes: " + ", ".join(f"{k} {v}" for k, v in sorted(s["categories"].items())))
+    total = max(1, s["instances"])
+    print("  occluded rate:  " + "  ".join(f"{b} % {n} ({100 * n / total:.0f}%)"
+                                         for b, n in s["occlusion_histogram"].items()))
+    if s["skipped"]:
+        print(f"  skipped inputs: {s['skipped']} (see 'skipped' in the manifest)")
+    for name, value in s["counters"].items():
+        print(f"  {name}: {value}")
+    return 0
+
+
+def run_validate(args: argparse.Namespace) -> int:
+    from manifests.validate import validate
+    faults = validate(args.manifest)
+    for fault in faults:
+        print(f"FAULT {fault}")
+    path = manifest_path(args.manifest)
+    print(f"{path}: {'valid' if not faults else f'{len(faults)} faults'}")
+    return 1 if faults else 0
+
+
+def run_merge(args: argparse.Namespace) -> int:
+    from manifests.merge import merge
+    out = merge(args.inputs, args.out)
+    print(f"merged {len(args.inputs)} datasets into {out}")
+    return 0

@@ -1,0 +1,19 @@
+"""The unified amodal RGB-D format: samples, HDF5 shards, manifests, readers and writers.
+
+    import manifests
+    ds = manifests.load("out/manifest.json", split="train")
+    s = ds[0]                              # a manifests.Sample
+    with manifests.Writer("out", name="mine", producer={...}) as w:
+        w.add(s, split="train")
+
+The on-disk layout is specified in docs/FORMAT.md and the module docstrings of
+``manifests.shard`` and ``manifests.manifest``.
+"""
+from manifests.dataset import Dataset, load
+from manifests.errors import InputError
+from manifests.manifest import ShardRecord, read_manifest
+from manifests.sample import Sample
+from manifests.writer import Writer, finish, finished_record, write_shard
+
+__all__ = ["Dataset", "InputError", "Sample", "ShardRecord", "Writer", "finish", "finished_record",
+           "load", "read_manifest", "write_shard"]
