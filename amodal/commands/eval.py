@@ -1,0 +1,56 @@
+"""``amodal eval``: score an amodal method on a manifest split with both published protocols.
+
+Prints the report as markdown tables and writes it as JSON with ``--out``; the report records
+everything that changes a number (split, method, checkpoint sha256, visible source, crop box).
+
+Visible-mask file (``--visible FILE``): an ``.npz`` written with ``numpy.savez_compressed``
+holding, for every image key of the split, ``<key>/masks`` (K, H, W) bool or uint8 (non-zero =
+inside) and ``<key>/instance_ids`` (K,) int, the manifest instance id each mask was matched to
+(``lacnet.evaluate.write_visible_file`` writes one). Instances without a mask get an empty one.
+"""
+from __future__ import annotations
+
+import argparse
+
+from amodal.cli import package_version
+from lacnet.baselines import BASELINES
+
+
+def register(subparsers: argparse._SubParsersAction) -> None:
+    """Add the ``eval`` subcommand."""
+    p = subparsers.add_parser("eval", help="evaluate amodal masks (mIoU full/occ and OSD scene metrics)",
+                              description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    p.add_argument("--manifest", required=True, metavar="M",
+                   help="manifest.json (or the folder holding it) of the dataset to evaluate on")
+    p.add_argument("--split", metavar="S", default=None,
+                   help="evaluate this split of the manifest only (default: every image)")
+    p.add_argument("--method", required=True, metavar="METHOD",
+                   help=f"a LAC-Net checkpoint file, or a baseline: {', '.join(BASELINES)} "
+                        "(visible: amodal = visible mask; convex-hull: its convex hull; "
+                        "oracle: the ground truth, every score 100)")
+    p.add_argument("--visible", default="gt", metavar="gt|FILE",
+                   help="visible masks fed to the method: 'gt' (ground truth, default) or a "
+                        "detector's .npz file (format above)")
+    p.add_argument("--crop-box", choices=("visible", "amodal"), default="visible",
+                   help="box the checkpoint crops each instance by: the visible mask's (default, "
+                        "as the paper) or the ground-truth amodal box (the public code's leak); "
+                        "recorded in the report")
+    p.add_argument("--device", default="cpu",
+                   help="torch device a checkpoint runs on, e.g. cpu or cuda (default cpu)")
+    p.add_argument("--out", metavar="report.json", default=None,
+                   help="also write the full report as JSON here")
+    p.set_defaults(func=run)
+
+
+def run(args: argparse.Namespace) -> int:
+    """Evaluate, print the markdown tables, write the JSON report if asked."""
+    from lacnet.evaluate import EvalConfig, evaluate, render_markdown
+    from manifests import atomic
+
+    report = evaluate(EvalConfig(manifest=args.manifest, method=args.method, split=args.split,
+                                 visible=args.visible, crop_box=args.crop_box, device=args.device))
+    report["settings"]["toolkit_version"] = package_version()
+    if args.out:
+        atomic.write_json(args.out, report)
+    print(render_markdown(report), end="")
+    return 0

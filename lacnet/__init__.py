@@ -1,0 +1,1 @@
+"""LAC-Net amodal completion: data, model, training, prediction, evaluation and grasping."""

@@ -1,0 +1,44 @@
+"""Honest amodal baselines, with the predictor signature of ``lacnet.predict``.
+
+Each is ``(sample, visible_masks) -> amodal_masks``: ``visible_masks`` (N, H, W) bool holds the
+visible mask fed for each of the sample's N instances (row k = instance k); the result is
+(N, H, W) bool.
+"""
+from __future__ import annotations
+
+from typing import Callable
+
+import cv2
+import numpy as np
+
+from manifests import Sample
+from manifests.errors import InputError
+
+Predictor = Callable[[Sample, np.ndarray], np.ndarray]
+
+
+def visible(sample: Sample, visible_masks: np.ndarray) -> np.ndarray:
+    """Amodal = the visible mask itself (no completion: the grasping baseline of the paper)."""
+    return np.array(visible_masks, dtype=bool)
+
+
+def convex_hull(sample: Sample, visible_masks: np.ndarray) -> np.ndarray:
+    """Amodal = the filled convex hull of each visible mask's pixels (empty stays empty)."""
+    masks = np.ascontiguousarray(visible_masks, dtype=bool)
+    out = np.zeros(masks.shape, dtype=np.uint8)
+    for k, mask in enumerate(masks):
+        points = cv2.findNonZero(mask.view(np.uint8))
+        if points is not None:
+            cv2.fillConvexPoly(out[k], cv2.convexHull(points), 1)
+    return out.astype(bool) | masks
+
+
+def oracle(sample: Sample, visible_masks: np.ndarray) -> np.ndarray:
+    """Amodal = the ground truth (a sanity check of the evaluation: every score is 100)."""
+    if np.shape(visible_masks) != sample.amodal_masks.shape:
+        raise InputError(f"oracle: {np.shape(visible_masks)} visible masks for image {sample.key!r} "
+                         f"with ground truth {sample.amodal_masks.shape}")
+    return sample.amodal_masks.copy()
+
+
+BASELINES: dict[str, Predictor] = {"visible": visible, "convex-hull": convex_hull, "oracle": oracle}

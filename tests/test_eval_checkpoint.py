@@ -1,0 +1,35 @@
+"""``amodal eval`` with a real (random-weight) LAC-Net checkpoint: loaded lazily, hashed, recorded."""
+import hashlib
+
+import pytest
+
+from eval_fixtures import hand_sample, random_sample, write_manifest
+from lacnet.evaluate import EvalConfig, evaluate
+
+
+@pytest.fixture(scope="module")
+def checkpoint_path(tmp_path_factory):
+    import torch
+
+    from lacnet import checkpoint
+    from lacnet.model import LACNet
+
+    torch.manual_seed(0)
+    model = LACNet(modality="depth", backbone="resnet18")
+    config = {"modality": "depth", "fusion": "linear", "backbone": "resnet18", "size": 32,
+              "crop_box": "visible"}
+    path = tmp_path_factory.mktemp("ckpt") / "tiny.pt"
+    checkpoint.save(path, config=config, step=0, model=model.state_dict(), backbone_init="random",
+                    train_state={})
+    return path
+
+
+def test_checkpoint_method_is_recorded_and_deterministic(tmp_path, checkpoint_path):
+    manifest = write_manifest(tmp_path, {"test": [hand_sample(), random_sample(0)]})
+    config = EvalConfig(manifest=str(manifest), method=str(checkpoint_path), crop_box="amodal")
+    report = evaluate(config)
+    st = report["settings"]
+    assert st["checkpoint"] == str(checkpoint_path) and st["crop_box"] == "amodal"
+    assert st["checkpoint_sha256"] == hashlib.sha256(checkpoint_path.read_bytes()).hexdigest()
+    assert 0.0 <= report["instance"]["miou_full"] <= 100.0
+    assert evaluate(config) == report
