@@ -1,7 +1,7 @@
 """Array codecs of the shards: how each per-image array is stored in HDF5 and read back, losslessly.
 
 - RGB (H, W, 3) uint8: left-neighbour delta per channel (``x[:, j] - x[:, j-1]`` mod 256, column 0
-  kept), then Zstandard level 9, one chunk per image. Decode: ``np.cumsum(d, axis=1, dtype=uint8)``.
+  kept), then Zstandard level 3, one chunk per image. Decode: ``np.cumsum(d, axis=1, dtype=uint8)``.
   On natural 640x480 frames this is about PNG's size at a quarter of PNG's decode time
   (see docs/FORMAT.md for the figures).
 - Depth (H, W): float32 metres with byte shuffle + Zstandard, or uint16 counts with a ``scale``
@@ -82,6 +82,14 @@ def decode_rle(counts: list[bytes], crops: np.ndarray, height: int, width: int) 
             rle = {"size": [int(h), int(w)], "counts": c}
             mask[y:y + h, x:x + w] = mask_utils.decode(rle).view(bool)
     return masks
+
+
+def encode_coco_rle(masks: np.ndarray) -> list[dict]:
+    """Full-image compressed COCO RLE dicts ``{"size": [H, W], "counts": str}`` of (N, H, W) masks."""
+    if len(masks) == 0:
+        return []
+    rles = mask_utils.encode(np.asfortranarray(masks.transpose(1, 2, 0), dtype=np.uint8))
+    return [{"size": [int(v) for v in r["size"]], "counts": r["counts"].decode()} for r in rles]
 
 
 def decode_coco_rle(rle: dict, height: int, width: int, where: str) -> np.ndarray:

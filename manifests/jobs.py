@@ -13,7 +13,7 @@ import logging
 import math
 import multiprocessing
 from concurrent.futures import ProcessPoolExecutor, as_completed
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Any, Callable, Iterable
 
@@ -58,11 +58,12 @@ class Job:
         return self.tasks[index * self.shard_size:(index + 1) * self.shard_size]
 
 
-def _run_shard(job: Job, index: int) -> ShardRecord:
+def _run_shard(job: Job, index: int, tasks: list) -> ShardRecord:
+    """Write shard ``index`` from its ``tasks`` (passed apart so workers get only their own)."""
     skipped: list[dict] = []
 
     def items() -> Iterable[tuple[Sample, str | None]]:
-        for task in job.shard_tasks(index):
+        for task in tasks:
             try:
                 pairs = list(job.produce(task))
             except InputError as exc:
@@ -113,12 +114,13 @@ def run(job: Job, *, workers: int = 1, slice_: tuple[int, int] | None = None,
     bar.update(sum(len(job.shard_tasks(i)) for i in records))
     if workers <= 1:
         for i in todo:
-            records[i] = _run_shard(job, i)
+            records[i] = _run_shard(job, i, job.shard_tasks(i))
             bar.update(len(job.shard_tasks(i)))
     else:
         ctx = multiprocessing.get_context("spawn")
+        light = replace(job, tasks=[])
         with ProcessPoolExecutor(max_workers=workers, mp_context=ctx) as pool:
-            futures = {pool.submit(_run_shard, job, i): i for i in todo}
+            futures = {pool.submit(_run_shard, light, i, job.shard_tasks(i)): i for i in todo}
             try:
                 for future in as_completed(futures):
                     i = futures[future]

@@ -53,10 +53,15 @@ def mask_boxes(masks: np.ndarray) -> np.ndarray:
     return boxes
 
 
+def mask_areas(masks: np.ndarray) -> np.ndarray:
+    """(N,) int64 pixel counts of (N, H, W) bool masks."""
+    return np.array([np.count_nonzero(m) for m in masks], dtype=np.int64)
+
+
 def occluded_rates(visible_masks: np.ndarray, amodal_masks: np.ndarray) -> np.ndarray:
     """(N,) |amodal & ~visible| / |amodal|, 0 where the amodal mask is empty."""
-    hidden = (amodal_masks & ~visible_masks).sum(axis=(1, 2))
-    area = amodal_masks.sum(axis=(1, 2))
+    hidden = np.array([np.count_nonzero(a & ~v) for a, v in zip(amodal_masks, visible_masks)])
+    area = mask_areas(amodal_masks)
     return np.where(area > 0, hidden / np.maximum(area, 1), 0.0)
 
 
@@ -120,9 +125,9 @@ class Sample:
         self.categories = ["object"] * n if self.categories is None else [str(c) for c in self.categories]
         if len(self.categories) != n:
             raise InputError(f"Sample.categories: expected {n} names, got {len(self.categories)}")
-        self.visible_areas = _vector("visible_areas", self.visible_masks.sum(axis=(1, 2))
+        self.visible_areas = _vector("visible_areas", mask_areas(self.visible_masks)
                                      if self.visible_areas is None else self.visible_areas, n, np.int64)
-        self.amodal_areas = _vector("amodal_areas", self.amodal_masks.sum(axis=(1, 2))
+        self.amodal_areas = _vector("amodal_areas", mask_areas(self.amodal_masks)
                                     if self.amodal_areas is None else self.amodal_areas, n, np.int64)
         rate = occluded_rates(self.visible_masks, self.amodal_masks) if self.occluded_rate is None \
             else self.occluded_rate

@@ -5,7 +5,7 @@ Layout (every per-image array is one HDF5 chunk, so reading image i decodes noth
     /                         attrs: format="amodal-shard", format_version=1, num_images
     /images/<key>/            one group per sample; attrs: key, height, width, meta (JSON text),
                               K (3x3 float64, absent when unknown)
-        rgb                   uint8 (H, W, 3), left-delta + Zstd; attr predictor="left-delta"
+        rgb                   uint8 (H, W, 3), left-delta + Zstd 3; attr predictor="left-delta"
         depth                 float32 (H, W) metres, shuffle + Zstd; or uint16 (H, W) with attr
                               scale (metres per count); attr units="m"; 0 = invalid
         visible_labels        uint16 (H, W), 0 = background, v = instance id v (disjoint masks)
@@ -36,7 +36,7 @@ from manifests.sample import Sample
 
 SHARD_FORMAT = "amodal-shard"
 SHARD_VERSION = 1
-RGB_LEVEL = 9
+RGB_LEVEL = 3
 INSTANCE_DTYPE = np.dtype([
     ("id", "<i8"), ("visible_bbox", "<f8", (4,)), ("amodal_bbox", "<f8", (4,)),
     ("visible_area", "<i8"), ("amodal_area", "<i8"), ("occluded_rate", "<f8"), ("occluded", "?"),
@@ -55,8 +55,17 @@ def sha256_file(path: Path, block: int = 1 << 22) -> str:
     return digest.hexdigest()
 
 
-def _disjoint(masks: np.ndarray) -> bool:
-    return len(masks) == 0 or int(masks.sum(axis=0, dtype=np.uint16).max()) <= 1
+def _label_map(masks: np.ndarray, ids: np.ndarray, crops: np.ndarray) -> np.ndarray | None:
+    """The uint16 label map of disjoint masks (work limited to each crop), or None if they overlap."""
+    if ids.max(initial=0) > np.iinfo(np.uint16).max:
+        return None
+    labels = np.zeros(masks.shape[1:], dtype=np.uint16)
+    for mask, iid, (x, y, w, h) in zip(masks, ids, crops):
+        region, inside = labels[y:y + h, x:x + w], mask[y:y + h, x:x + w]
+        if region[inside].any():
+            return None
+        region[inside] = iid
+    return labels
 
 
 def write_sample(images: h5py.Group, sample: Sample) -> None:
@@ -78,10 +87,8 @@ def write_sample(images: h5py.Group, sample: Sample) -> None:
         depth.attrs["scale"] = float(sample.depth_scale)
     depth.attrs["units"] = "m"
     table = np.zeros(len(sample), dtype=INSTANCE_DTYPE)
-    if _disjoint(sample.visible_masks) and sample.instance_ids.max(initial=0) <= np.iinfo(np.uint16).max:
-        labels = np.zeros((h, w), dtype=np.uint16)
-        for iid, mask in zip(sample.instance_ids, sample.visible_masks):
-            labels[mask] = iid
+    labels = _label_map(sample.visible_masks, sample.instance_ids, codecs.mask_crops(sample.visible_masks))
+    if labels is not None:
         g.create_dataset("visible_labels", data=labels, chunks=(h, w), **codecs.zstd())
     else:
         counts, table["visible_crop"] = codecs.encode_rle(sample.visible_masks)

@@ -16,6 +16,7 @@ import numpy as np
 
 from manifests.manifest import manifest_path, read_manifest
 from manifests.progress import progress
+from manifests.sample import mask_areas
 from manifests.shard import INSTANCE_DTYPE, SHARD_FORMAT, read_sample, sha256_file
 
 
@@ -71,11 +72,11 @@ def _check_image(g: h5py.Group, tolerance: float) -> list[str]:
             problems.append(f"visible_labels: values {stray.tolist()} name no instance")
         if not np.array_equal(visible, s.visible_masks):
             problems.append("visible_labels: pixels outside the stored visible boxes")
-    vis_area = visible.sum(axis=(1, 2))
-    am_area = s.amodal_masks.sum(axis=(1, 2))
+    vis_area = mask_areas(visible)
+    am_area = mask_areas(s.amodal_masks)
     if not np.array_equal(vis_area, s.visible_areas) or not np.array_equal(am_area, s.amodal_areas):
         problems.append("stored areas differ from the decoded masks")
-    outside = (visible & ~s.amodal_masks).sum(axis=(1, 2))
+    outside = mask_areas(visible & ~s.amodal_masks)
     for k in np.flatnonzero(outside > tolerance * np.maximum(vis_area, 1)):
         problems.append(f"instance {s.instance_ids[k]}: {outside[k]} visible pixels outside the amodal mask")
     return problems
