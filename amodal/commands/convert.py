@@ -11,17 +11,10 @@ from dataclasses import asdict
 from pathlib import Path
 from typing import Callable
 
+from amodal.commands.options import job_slice
 from manifests.errors import InputError
 
 SHARD_SIZE = 32  # small enough that a few hundred images keep 2+ workers busy to the end
-
-
-def _slice(text: str) -> tuple[int, int]:
-    try:
-        i, n = (int(v) for v in text.split("/"))
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected I/N (e.g. 0/4), got {text!r}") from None
-    return i, n
 
 
 def _intrinsics(text: str) -> list[float]:
@@ -48,7 +41,7 @@ def _common(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--shard-size", type=int, default=SHARD_SIZE,
                         help=f"images per output shard (default {SHARD_SIZE}); a resumed run keeps "
                              "finished shards")
-    parser.add_argument("--shard", type=_slice, default=None, metavar="I/N",
+    parser.add_argument("--shard", type=job_slice, default=None, metavar="I/N",
                         help="convert only the I-th of N equal slices (cluster jobs); join the slices "
                              "with 'amodal manifest merge'")
 

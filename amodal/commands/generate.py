@@ -1,0 +1,104 @@
+"""``amodal generate --out DIR``: synthetic foam scenes with amodal ground truth (``datagen``).
+
+Runs as a sharded job (``manifests.jobs``): the output is the same for any ``--workers``, a
+killed run resumes when the same command is run again, and ``--shard I/N`` makes the I-th of N
+slices for a cluster job array (join them with ``amodal manifest merge``).
+"""
+from __future__ import annotations
+
+import argparse
+
+from amodal.commands.options import job_slice
+
+
+def _range(kind: type):
+    def parse(text: str) -> tuple:
+        try:
+            lo, hi = (kind(v) for v in text.split(":"))
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"expected MIN:MAX (e.g. 1:15), got {text!r}") from None
+        return lo, hi
+    return parse
+
+
+def register(sub: argparse._SubParsersAction) -> None:
+    """Add ``generate``."""
+    p = sub.add_parser("generate", help="generate foam-buried PyBullet scenes with amodal ground truth",
+                       description="Drop objects on a table or into a bin with PyBullet, bury them in "
+                                   "5-6 mm foam spheres lying in heaps and drifts, and render several "
+                                   "views per scene with RGB, metric depth, visible and amodal masks "
+                                   "and full provenance (unified format). Deterministic for a seed, "
+                                   "for any --workers; resumable.")
+    p.add_argument("--out", required=True, help="output folder (manifest.json and shards/); rerun the "
+                                                "same command on it to resume")
+    p.add_argument("--scenes", type=int, default=10, help="number of scenes (default 10)")
+    p.add_argument("--views", type=int, default=5, help="images per scene, from random viewpoints (default 5)")
+    p.add_argument("--setup", choices=("tabletop", "bin", "mixed"), default="mixed",
+                   help="textured table plane, a tray, or either at random per scene (default mixed)")
+    p.add_argument("--objects-per-scene", type=_range(int), default=(3, 15), metavar="MIN:MAX",
+                   help="objects dropped per scene, drawn uniformly in MIN..MAX, at most 40 (default 3:15)")
+    p.add_argument("--foam-depth", type=_range(float), default=(0.0, 6.0), metavar="MIN:MAX",
+                   help="mean foam fill depth in CENTIMETRES, drawn uniformly per scene; the foam lies "
+                        "in heaps and drifts around that mean (default 0:6; 0:0 = no foam)")
+    p.add_argument("--classes", nargs="+", default=None, metavar="CLASS",
+                   help="object classes to draw from: the 14 paper classes (stick box balloon hammer cup "
+                        "banana bottle bowl mug telephone knife mouse screwdriver drill), the pybullet_data "
+                        "classes (duck teddy pybullet_mug blob), classes of --objects, or the groups paper, "
+                        "pybullet, user (default: paper, or user when --objects is given)")
+    p.add_argument("--objects", default=None, metavar="DIR",
+                   help="folder of extra OBJ/URDF models in metres (e.g. YCB); the class of a model is "
+                        "its first sub-folder below DIR, or its file name")
+    p.add_argument("--seed", type=int, default=0, help="random seed of the whole dataset (default 0)")
+    p.add_argument("--workers", type=int, default=1,
+                   help="parallel worker processes (default 1); the output is identical for any number")
+    p.add_argument("--shard", type=job_slice, default=None, metavar="I/N",
+                   help="make only the I-th of N disjoint slices of the scenes (cluster jobs); join the "
+                        "slices with 'amodal manifest merge'")
+    p.add_argument("--width", type=int, default=640, help="image width in pixels (default 640)")
+    p.add_argument("--height", type=int, default=480, help="image height in pixels (default 480)")
+    p.add_argument("--depth-noise", choices=("none", "realsense"), default="none",
+                   help="none = exact depth (float32 metres); realsense = D435-like noise, 1 mm steps and "
+                        "20-30%% missing pixels at edges, shadows and holes (default none)")
+    p.add_argument("--min-visible-px", type=int, default=50,
+                   help="objects with fewer visible pixels are not instances of an image; they stay in "
+                        "its provenance (default 50)")
+    p.add_argument("--val-fraction", type=float, default=0.1,
+                   help="share of scenes (all their views) put in split val, the rest in train (default 0.1)")
+    p.add_argument("--shard-scenes", type=int, default=None,
+                   help="scenes per output shard (default 8); a resumed run keeps finished shards")
+    p.add_argument("--renderer", choices=("pybullet", "blender"), default="pybullet",
+                   help="pybullet = PyBullet's CPU TinyRenderer (default, fast); blender = Blender Cycles path "
+                        "tracing on the CPU, photorealistic light and materials, same geometry and masks "
+                        "(needs: pip install \".[blender]\")")
+    p.add_argument("--samples", type=int, default=16,
+                   help="--renderer blender: paths per pixel (default 16)")
+    p.add_argument("--denoise", action="store_true",
+                   help="--renderer blender: denoise the colour image with OpenImageDenoise")
+    p.add_argument("--cache", default=None, metavar="DIR",
+                   help="where generated meshes and textures are kept (default $AMODAL_CACHE or ~/.cache/amodal)")
+    p.set_defaults(func=run)
+
+
+def run(args: argparse.Namespace) -> int:
+    from amodal.cli import package_version
+    from datagen.pipeline import GenerateConfig, run as generate
+    from manifests.errors import InputError
+    from manifests.manifest import read_manifest
+
+    if args.workers < 1:
+        raise InputError(f"--workers must be >= 1, got {args.workers}")
+    config = GenerateConfig(scenes=args.scenes, views=args.views, setup=args.setup,
+                            objects_per_scene=args.objects_per_scene,
+                            foam_depth=(args.foam_depth[0] / 100, args.foam_depth[1] / 100),
+                            classes=args.classes or [], seed=args.seed, width=args.width, height=args.height,
+                            objects_dir=args.objects, cache_dir=args.cache, depth_noise=args.depth_noise,
+                            min_visible_px=args.min_visible_px, val_fraction=args.val_fraction,
+                            shard_scenes=args.shard_scenes or GenerateConfig.shard_scenes,
+                            renderer=args.renderer, samples=args.samples, denoise=args.denoise)
+    path = generate(config, args.out, workers=args.workers, slice_=args.shard, version=package_version())
+    manifest = read_manifest(path)
+    stats = manifest["stats"]
+    splits = ", ".join(f"{k} {len(v)}" for k, v in manifest["splits"].items()) or "none"
+    print(f"wrote {path}: {stats.get('num_images', 0)} images ({splits}), {stats.get('num_instances', 0)} "
+          f"instances, {stats.get('num_occluded', 0)} occluded")
+    return 0

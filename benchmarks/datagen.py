@@ -1,0 +1,85 @@
+"""Generator throughput: the fast method against the naive one, in the same process.
+
+Scenes: 640x480, 15 objects, foam on (2-6 cm), 5 views per scene, set-up mixed. The fast method
+places only the foam that can be seen or touched on a rendered height field and draws each amodal
+mask in its object's window; the naive method pours and simulates every sphere of the same foam
+volume (``datagen.foam.pour_foam``) and draws each amodal mask over the full image. The naive
+pour is stopped after ``--naive-limit`` seconds of wall time, so its figures are lower bounds on
+its cost (and the speed-up a lower bound) when the pour did not finish.
+
+Stage times are this process's CPU time (the machine is shared, so wall time is noisy); write =
+encoding and writing the shards through ``manifests.Writer``.
+
+    python benchmarks/datagen.py [--scenes 4] [--naive-scenes 1] [--naive-limit 120]
+"""
+from __future__ import annotations
+
+import argparse
+import logging
+import sys
+import tempfile
+import time
+from dataclasses import replace
+from pathlib import Path
+
+# Run as a script, this file's folder comes first on sys.path and its name hides the datagen package.
+sys.path[:] = [p for p in sys.path if Path(p or ".").resolve() != Path(__file__).resolve().parent]
+
+import manifests  # noqa: E402
+from datagen.pipeline import GenerateConfig, Timer, scene_samples, tasks  # noqa: E402
+
+STAGES = ("physics", "foam", "render", "masks", "write")
+DATASET_IMAGES = 50_000
+CORES = 2
+BUDGET_HOURS = 4.0
+
+
+def measure(config: GenerateConfig, scenes: list[dict], out_dir: str) -> tuple[Timer, int, float]:
+    """Generate ``scenes`` and write them; returns the stage timer, image count and wall seconds."""
+    timer = Timer(clock=time.process_time)
+    images = 0
+    start = time.perf_counter()
+    with manifests.Writer(out_dir, name="bench", producer={"tool": "benchmarks/datagen.py"}) as writer:
+        for task in scenes:
+            pairs = list(scene_samples(config, task, timer))
+            with timer("write"):
+                for sample, split in pairs:
+                    writer.add(sample, split)
+            images += len(pairs)
+    return timer, images, time.perf_counter() - start
+
+
+def report(name: str, timer: Timer, images: int, wall: float) -> float:
+    """Print one method's figures; returns its CPU seconds per image."""
+    cpu = sum(timer.seconds.get(s, 0.0) for s in STAGES)
+    per_image = cpu / images
+    print(f"{name}: {images} images, {images / cpu:.2f} images/s per core (CPU), {images / wall:.2f} images/s wall")
+    print("  split: " + ", ".join(f"{s} {100 * timer.seconds.get(s, 0.0) / cpu:.1f}% "
+                                  f"({1000 * timer.seconds.get(s, 0.0) / images:.0f} ms/img)" for s in STAGES))
+    return per_image
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--scenes", type=int, default=4, help="scenes for the fast method (default 4)")
+    parser.add_argument("--naive-scenes", type=int, default=1, help="scenes for the naive method (default 1)")
+    parser.add_argument("--naive-limit", type=float, default=120.0,
+                        help="wall seconds after which the naive pour stops (default 120)")
+    parser.add_argument("--seed", type=int, default=0, help="dataset seed (default 0)")
+    args = parser.parse_args()
+    logging.basicConfig(level=logging.INFO, format="%(message)s")
+    config = GenerateConfig(scenes=max(args.scenes, args.naive_scenes), views=5, setup="mixed",
+                            objects_per_scene=(15, 15), foam_depth=(0.02, 0.06), seed=args.seed)
+    work = tasks(config)
+    with tempfile.TemporaryDirectory() as tmp:
+        fast = report("fast", *measure(config, work[:args.scenes], f"{tmp}/fast"))
+        naive_config = replace(config, naive=True, naive_foam_limit=args.naive_limit)
+        naive = report("naive", *measure(naive_config, work[:args.naive_scenes], f"{tmp}/naive"))
+    print(f"speed-up fast vs naive: {naive / fast:.1f}x (naive pour capped at {args.naive_limit:.0f} s: a lower bound)")
+    hours = DATASET_IMAGES * fast / CORES / 3600
+    print(f"{DATASET_IMAGES} images on {CORES} cores: {hours:.2f} h at {fast:.3f} CPU s/image "
+          f"({'fits' if hours <= BUDGET_HOURS else 'does not fit'} in {BUDGET_HOURS:.0f} h)")
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,151 @@
+"""The object library: which meshes a scene may use, by class name, and where their files are.
+
+Three sources, each asset named by a stable ``mesh_id`` that provenance records:
+
+- ``parametric/<class>/<variant>``: the 14 classes of :mod:`datagen.shapes`, ``VARIANTS``
+  random instances per class, generated once as OBJ files in the cache folder
+  (``<cache>/meshes/<MESH_VERSION>/<class>_<variant>.obj``) and regenerated identically from the id alone.
+- ``pybullet_data/<path>``: meshes shipped with PyBullet (classes ``duck``, ``teddy``,
+  ``pybullet_mug`` and ``blob``, the 1,000 ``random_urdfs``).
+- ``user/<path>``: OBJ or URDF files under ``--objects DIR`` (metres). The class is the first
+  folder below DIR (``DIR/002_master_chef_can/google_16k/textured.obj`` is class
+  ``002_master_chef_can``), or the file's stem for files directly in DIR. OBJ files in a folder
+  that holds a URDF belong to that URDF and are not assets of their own.
+"""
+from __future__ import annotations
+
+import hashlib
+import os
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from datagen import shapes
+from datagen.meshes import write_obj
+from manifests.errors import InputError
+
+VARIANTS = 64
+MESH_VERSION = "v2"
+PYBULLET_CLASSES = {"duck": ["duck_vhacd.urdf"], "teddy": ["teddy_vhacd.urdf"],
+                    "pybullet_mug": ["objects/mug.urdf"],
+                    "blob": [f"random_urdfs/{i:03d}/{i:03d}.urdf" for i in range(1000)]}
+GROUPS = {"paper": list(shapes.CLASSES), "pybullet": list(PYBULLET_CLASSES)}
+
+
+@dataclass(frozen=True)
+class Asset:
+    """One mesh: its stable id, class name, file (``.obj`` or ``.urdf``) and whether to recolour it."""
+
+    mesh_id: str
+    category: str
+    path: Path
+    recolor: bool
+
+    @property
+    def source(self) -> str:
+        """``parametric``, ``pybullet_data`` or ``user``."""
+        return self.mesh_id.partition("/")[0]
+
+    @property
+    def is_urdf(self) -> bool:
+        """URDF files are loaded with ``loadURDF``; OBJ files become one mesh body."""
+        return self.path.suffix.lower() == ".urdf"
+
+
+def default_cache_dir() -> Path:
+    """``$AMODAL_CACHE`` or ``~/.cache/amodal``: where generated meshes and textures live."""
+    return Path(os.environ.get("AMODAL_CACHE", Path.home() / ".cache" / "amodal"))
+
+
+def pybullet_data_dir() -> Path:
+    """The folder of the ``pybullet_data`` package."""
+    import pybullet_data
+    return Path(pybullet_data.getDataPath())
+
+
+def variant_rng(category: str, variant: int) -> np.random.Generator:
+    """The generator of one parametric variant, fixed by its name (same on every machine)."""
+    digest = hashlib.sha256(f"{MESH_VERSION}/{category}/{variant}".encode()).digest()
+    return np.random.default_rng(int.from_bytes(digest[:8], "little"))
+
+
+def _user_assets(root: Path) -> dict[str, list[str]]:
+    if not root.is_dir():
+        raise InputError(f"--objects {root}: not a folder")
+    urdfs = sorted(root.rglob("*.urdf"))
+    urdf_dirs = {p.parent for p in urdfs}
+    objs = [p for p in sorted(root.rglob("*.obj")) if not any(d in urdf_dirs for d in [p.parent, *p.parents])]
+    found: dict[str, list[str]] = {}
+    for path in urdfs + objs:
+        rel = path.relative_to(root)
+        category = rel.parts[0] if len(rel.parts) > 1 else rel.stem
+        found.setdefault(category, []).append(rel.as_posix())
+    if not found:
+        raise InputError(f"--objects {root}: no .obj or .urdf files found")
+    return found
+
+
+class Library:
+    """The classes a scene may draw from and the assets of each (see the module docstring)."""
+
+    def __init__(self, cache_dir: str | os.PathLike | None = None, objects_dir: str | os.PathLike | None = None):
+        self.cache_dir = Path(cache_dir) if cache_dir is not None else default_cache_dir()
+        self.objects_dir = Path(objects_dir) if objects_dir is not None else None
+        self.user = _user_assets(self.objects_dir) if self.objects_dir is not None else {}
+
+    @property
+    def classes(self) -> list[str]:
+        """Every class name this library can draw."""
+        return list(shapes.CLASSES) + list(PYBULLET_CLASSES) + sorted(self.user)
+
+    def default_classes(self) -> list[str]:
+        """The user's classes when ``--objects`` is given, else the 14 paper classes."""
+        return sorted(self.user) if self.user else list(shapes.CLASSES)
+
+    def expand(self, names: list[str] | None) -> list[str]:
+        """Class names with the groups ``paper``, ``pybullet`` and ``user`` expanded; checked."""
+        if not names:
+            return self.default_classes()
+        groups = dict(GROUPS, user=sorted(self.user))
+        out: list[str] = []
+        for name in names:
+            for item in groups.get(name, [name]):
+                if item not in self.classes:
+                    raise InputError(f"--classes: unknown class {item!r} (known: {', '.join(self.classes)}, "
+                                     f"or the groups paper, pybullet, user)")
+                if item not in out:
+                    out.append(item)
+        return out
+
+    def sample(self, category: str, rng: np.random.Generator) -> Asset:
+        """A random asset of ``category``."""
+        if category in shapes.BUILDERS:
+            return self.resolve(f"parametric/{category}/{int(rng.integers(VARIANTS)):03d}")
+        if category in PYBULLET_CLASSES:
+            options = PYBULLET_CLASSES[category]
+            return self.resolve(f"pybullet_data/{options[int(rng.integers(len(options)))]}")
+        options = self.user[category]
+        return self.resolve(f"user/{options[int(rng.integers(len(options)))]}")
+
+    def resolve(self, mesh_id: str) -> Asset:
+        """The asset named ``mesh_id``, generating a parametric mesh's file if it is missing."""
+        source, _, rest = mesh_id.partition("/")
+        if source == "parametric":
+            category, _, variant = rest.partition("/")
+            if category not in shapes.BUILDERS or not variant.isdigit():
+                raise InputError(f"mesh id {mesh_id!r}: unknown parametric mesh")
+            path = self.cache_dir / "meshes" / MESH_VERSION / f"{category}_{variant}.obj"
+            if not path.exists():
+                write_obj(path, shapes.build(category, variant_rng(category, int(variant))))
+            return Asset(mesh_id, category, path, recolor=True)
+        if source == "pybullet_data":
+            category = next((c for c, files in PYBULLET_CLASSES.items() if rest in files), None)
+            if category is None:
+                raise InputError(f"mesh id {mesh_id!r}: not a pybullet_data asset of this library")
+            return Asset(mesh_id, category, pybullet_data_dir() / rest, recolor=category == "blob")
+        if source == "user" and self.objects_dir is not None:
+            category = next((c for c, files in self.user.items() if rest in files), None)
+            if category is not None:
+                return Asset(mesh_id, category, self.objects_dir / rest, recolor=False)
+        raise InputError(f"mesh id {mesh_id!r}: not found (user meshes need the same --objects folder)")

@@ -1,0 +1,269 @@
+"""Foam: 5-6 mm spheres lying in heaps, drifts and slopes over and between the objects.
+
+Fast method (:func:`place_foam`), which simulates nothing and keeps only what can be seen or
+touched:
+
+1. ``height_maps``: depth images straight down and straight up over the foam region
+   (``HEIGHT_STEP`` grid) give the top of the settled scene (support and objects as drawn) and
+   the underside of the objects, (ny, nx) metres.
+2. ``profile``: the foam surface above the floor, F (ny, nx) metres, drawn from the foam seed:
+   a drift (a ramp across the region), 1-4 heaps and troughs and gentle ripples (on a tabletop
+   within a blob-shaped footprint), scaled to the mean fill ``depth`` where foam lies and
+   relaxed to the angle of repose (no slope steeper than 28-36 deg, down to zero at the edge
+   of a tabletop pile, held by the walls in a bin). So one end of an object is buried while the
+   other sticks out, as sand or snow would lie.
+3. Spheres on jittered hexagonal grains (spacing = largest diameter, so none overlap) sit at
+   the surface floor + F wherever that is above the top, resting on the scene where the foam
+   is thin, and under overhangs where there is room; beside a wall they are left out; where the
+   foam is thinner than a diameter they thin out at random. Below them a ``filler``
+   surface (a mesh 1.5 radii under the surface wherever the foam is at least two radii deep)
+   stands for the buried bulk and closes the gaps between the top spheres.
+
+The naive method (:func:`pour_foam`, the benchmark's baseline) drops every sphere of the same
+volume of foam, batch after batch, and simulates them all until they rest.
+"""
+from __future__ import annotations
+
+import logging
+import time
+
+import numpy as np
+import pybullet as pb
+from scipy import ndimage
+from scipy.spatial import cKDTree
+
+from datagen.builder import World
+from datagen.render.pybullet_render import PyBulletRenderer
+from datagen.scene import Camera, Foam, Light
+
+log = logging.getLogger(__name__)
+
+HEIGHT_STEP = 0.0025
+HEIGHT_CAMERA = 50.0
+PROFILE_STEP = 0.006
+PACKING = 0.6
+NEIGHBOUR_LIFT = 0.42  # sqrt(r^2 - HEIGHT_STEP^2) / r: how far a sphere clears a neighbour cell's top
+GRAIN_SIZE = 0.08
+FLAT_LIGHT = Light(direction=[0.0, 0.0, 1.0], color=[1.0, 1.0, 1.0], ambient=1.0, diffuse=0.0, specular=0.0,
+                   shadow=False)
+
+
+def grid(region, step: float) -> tuple[np.ndarray, np.ndarray]:
+    """Cell-centre x (nx,) and y (ny,) coordinates covering ``region`` [x0, y0, x1, y1]."""
+    x0, y0, x1, y1 = region
+    nx, ny = max(2, int(round((x1 - x0) / step))), max(2, int(round((y1 - y0) / step)))
+    return x0 + (np.arange(nx) + 0.5) * (x1 - x0) / nx, y0 + (np.arange(ny) + 0.5) * (y1 - y0) / ny
+
+
+def height_maps(renderer: PyBulletRenderer, region, step: float = HEIGHT_STEP) -> tuple[np.ndarray, np.ndarray]:
+    """(ny, nx) top and bottom heights (m) of the scene over the cells of ``grid(region, step)``.
+
+    ``top``: the first surface seen from above (support and objects); ``bottom``: the lowest
+    object surface seen from below (inf where no object), so the space between the floor and an
+    overhang is known. Both are rendered from ``HEIGHT_CAMERA`` m away, so close to orthographic
+    that the parallax error stays under 1 mm; row i is y cell i, column j is x cell j.
+    """
+    xs, ys = grid(region, step)
+    nx, ny = len(xs), len(ys)
+    K = [[HEIGHT_CAMERA / (xs[1] - xs[0]), 0, (nx - 1) / 2], [0, HEIGHT_CAMERA / (ys[1] - ys[0]), (ny - 1) / 2],
+         [0, 0, 1]]
+    maps = []
+    for sign in (1.0, -1.0):
+        pose = np.array([[1.0, 0, 0, (xs[0] + xs[-1]) / 2], [0, -sign, 0, (ys[0] + ys[-1]) / 2],
+                         [0, 0, -sign, sign * HEIGHT_CAMERA], [0, 0, 0, 1]])
+        camera = Camera(K=K, width=nx, height=ny, world_from_camera=pose.tolist(), near=HEIGHT_CAMERA - 1.0,
+                        far=HEIGHT_CAMERA + 1.0)
+        depth = renderer.render(camera, FLAT_LIGHT, objects_only=sign < 0).depth.astype(np.float64)
+        if sign > 0:
+            maps.append(np.where(depth > 0, HEIGHT_CAMERA - depth, 0.0)[::-1])
+        else:
+            maps.append(np.where(depth > 0, depth - HEIGHT_CAMERA, np.inf))
+    return maps[0], maps[1]
+
+
+def _repose(F: np.ndarray, rise: float, walls: bool) -> np.ndarray:
+    """Cap every slope at ``rise`` metres per cell (8-neighbour relaxation to a fixed point)."""
+    pad = np.inf if walls else 0.0
+    diag = rise * np.sqrt(2)
+    for _ in range(int(F.max() / rise) + 2):
+        P = np.pad(F, 1, constant_values=pad)
+        lower = np.minimum.reduce([P[1:-1, :-2] + rise, P[1:-1, 2:] + rise, P[:-2, 1:-1] + rise,
+                                   P[2:, 1:-1] + rise, P[:-2, :-2] + diag, P[:-2, 2:] + diag,
+                                   P[2:, :-2] + diag, P[2:, 2:] + diag])
+        new = np.minimum(F, lower)
+        if np.array_equal(new, F):
+            break
+        F = new
+    return F
+
+
+def _footprint(rng: np.random.Generator, X: np.ndarray, Y: np.ndarray, region) -> np.ndarray:
+    """0..1 weight of a blob-shaped pile over ``region`` (so a tabletop pile has no square edge)."""
+    x0, y0, x1, y1 = region
+    u, v = (X - (x0 + x1) / 2) / ((x1 - x0) / 2), (Y - (y0 + y1) / 2) / ((y1 - y0) / 2)
+    angle, dist = np.arctan2(v, u), np.hypot(u, v)
+    edge = 0.8 + sum(rng.uniform(0.04, 0.12) * np.sin(k * angle + rng.uniform(0, 2 * np.pi)) for k in (1, 2, 3))
+    return np.clip((edge - dist) / 0.15, 0, 1)
+
+
+def profile(foam: Foam, xs: np.ndarray, ys: np.ndarray) -> np.ndarray:
+    """(ny, nx) foam surface height above the floor (m) on the grid ``xs`` x ``ys``."""
+    rng = np.random.default_rng(foam.seed)
+    X, Y = np.meshgrid(xs, ys)
+    x0, y0, x1, y1 = foam.region
+    cx, cy, half = (x0 + x1) / 2, (y0 + y1) / 2, max(x1 - x0, y1 - y0) / 2
+    theta = rng.uniform(0, 2 * np.pi)
+    g = 1 + rng.uniform(0.3, 1.0) * ((X - cx) * np.cos(theta) + (Y - cy) * np.sin(theta)) / half
+    for _ in range(int(rng.integers(1, 5))):
+        mx, my = rng.uniform(x0, x1), rng.uniform(y0, y1)
+        sigma, amp = rng.uniform(0.03, 0.1), rng.uniform(-0.8, 1.6)
+        g += amp * np.exp(-((X - mx) ** 2 + (Y - my) ** 2) / (2 * sigma ** 2))
+    for _ in range(3):
+        k = 2 * np.pi / rng.uniform(0.04, 0.15)
+        phi = rng.uniform(0, 2 * np.pi)
+        g += 0.12 * np.sin(k * (X * np.cos(phi) + Y * np.sin(phi)) + rng.uniform(0, 2 * np.pi))
+    g = np.clip(g, 0, None)
+    if not foam.walls:
+        g *= _footprint(rng, X, Y, foam.region)
+    rise = (xs[1] - xs[0]) * np.tan(np.radians(rng.uniform(28, 36)))
+    F = g
+    for _ in range(3):
+        lying = F > 0
+        F = _repose(foam.depth * F / max(F[lying].mean() if lying.any() else 0.0, 1e-9), rise, foam.walls)
+    return F
+
+
+def _sites(foam: Foam, rng: np.random.Generator) -> np.ndarray:
+    """(N, 2) sphere sites no closer than the largest diameter: hexagonal grains of random
+    orientation (one per Voronoi cell of ``GRAIN_SIZE``-spaced seeds, as poured beads pack),
+    with the sites that crowd a neighbour grain's removed."""
+    x0, y0, x1, y1 = foam.region
+    s = 2 * foam.radius_max
+    n = int(np.ceil(np.hypot(x1 - x0, y1 - y0) / 2 / s)) + 1
+    i, j = np.meshgrid(np.arange(-n, n + 1), np.arange(-n, n + 1))
+    unit = np.c_[(i + 0.5 * (j % 2)).ravel() * s, j.ravel() * s * np.sqrt(3) / 2]
+    seeds = rng.uniform([x0, y0], [x1, y1], (max(1, int(round((x1 - x0) * (y1 - y0) / GRAIN_SIZE ** 2))), 2))
+    parts = []
+    for g, seed in enumerate(seeds):
+        a = rng.uniform(0, np.pi)
+        pts = (unit + rng.uniform(0, s, 2)) @ np.array([[np.cos(a), np.sin(a)], [-np.sin(a), np.cos(a)]])
+        pts += [(x0 + x1) / 2, (y0 + y1) / 2]
+        pts = pts[(pts[:, 0] > x0) & (pts[:, 0] < x1) & (pts[:, 1] > y0) & (pts[:, 1] < y1)]
+        parts.append(pts[cKDTree(seeds).query(pts)[1] == g])
+    pts = np.concatenate(parts)
+    drop = np.zeros(len(pts), dtype=bool)
+    for a, b in sorted(cKDTree(pts).query_pairs(s * (1 - 1e-9))):
+        if not drop[a]:
+            drop[b] = True
+    return pts[~drop]
+
+
+def _sample(values: np.ndarray, xs: np.ndarray, ys: np.ndarray, pts: np.ndarray, order: int) -> np.ndarray:
+    """``values`` on the grid ``xs`` x ``ys`` at points (N, 2): nearest (order 0) or bilinear (1)."""
+    cols = (pts[:, 0] - xs[0]) / (xs[1] - xs[0])
+    rows = (pts[:, 1] - ys[0]) / (ys[1] - ys[0])
+    return ndimage.map_coordinates(values, [rows, cols], order=order, mode="nearest")
+
+
+def _filler(foam: Foam, F: np.ndarray, xs: np.ndarray, ys: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The mesh 1.5 radii under the surface wherever the foam is at least two radii deep.
+
+    It runs through objects that stick out of the foam, where they hide it."""
+    X, Y = np.meshgrid(xs, ys)
+    r = foam.radius_max
+    verts = np.c_[X.ravel(), Y.ravel(), (foam.floor + F - 1.5 * r).ravel()]
+    ny, nx = F.shape
+    i, j = np.meshgrid(np.arange(ny - 1), np.arange(nx - 1), indexing="ij")
+    a = (i * nx + j).ravel()
+    quads = np.stack([a, a + 1, a + nx + 1, a + nx], axis=1)
+    quads = quads[(F.ravel() >= 2 * r)[quads].all(axis=1)]
+    faces = np.concatenate([quads[:, [0, 1, 2]], quads[:, [0, 2, 3]]])
+    used, faces = np.unique(faces, return_inverse=True)
+    return verts[used], faces.reshape(-1, 3).astype(np.int64)
+
+
+def place_foam(foam: Foam, renderer: PyBulletRenderer) -> None:
+    """Fill ``foam.spheres`` and ``foam.filler`` for the settled scene ``renderer`` draws (fast method).
+
+    Always the PyBullet renderer of the physics world, whichever renderer draws the images, so
+    that the foam depends only on the scene description."""
+    if foam.depth <= 0:
+        foam.spheres, foam.filler = np.zeros((0, 4)), None
+        return
+    rng = np.random.default_rng([foam.seed, 1])
+    hxs, hys = grid(foam.region, HEIGHT_STEP)
+    top, bottom = height_maps(renderer, foam.region)
+    xs, ys = grid(foam.region, PROFILE_STEP)
+    F = profile(foam, xs, ys)
+    sites = _sites(foam, rng)
+    n = len(sites)
+    radius = rng.uniform(foam.radius_min, foam.radius_max, n)
+    angle, reach = rng.uniform(0, 2 * np.pi, n), (foam.radius_max - radius) * np.sqrt(rng.random(n))
+    sites = sites + np.c_[np.cos(angle), np.sin(angle)] * reach[:, None]
+    surface = foam.floor + _sample(F, xs, ys, sites, 1)
+    cross = ndimage.generate_binary_structure(2, 1)
+    below = _sample(top, hxs, hys, sites, 0)
+    beside = _sample(ndimage.maximum_filter(top, footprint=cross), hxs, hys, sites, 0) + NEIGHBOUR_LIFT * radius
+    roof = _sample(ndimage.minimum_filter(bottom, footprint=cross), hxs, hys, sites, 0)
+    z = np.maximum(surface - radius * (1 + rng.uniform(-0.4, 0.4, n)), below + radius)
+    thin = rng.uniform(0, 2, n) * radius
+    on_top = (surface - below > thin) & (beside <= z + 0.5 * radius)
+    low = np.maximum(surface - radius * (1 + rng.uniform(-0.4, 0.4, n)), foam.floor + radius)
+    under = ~on_top & (surface - foam.floor > thin) & (low + radius <= roof)
+    z = np.where(on_top, np.maximum(z, beside), low)
+    keep = on_top | under
+    foam.spheres = np.c_[sites, z, radius][keep]
+    foam.filler = _filler(foam, F, xs, ys)
+
+
+def pour_foam(foam: Foam, world: World, *, batch: int = 2000, max_batch_time: float = 0.5,
+              wall_limit: float | None = None) -> float:
+    """Naive baseline: drop every sphere of the foam's volume and simulate until all rest.
+
+    Spheres fall in batches of ``batch`` over the profile (more where it is higher); each batch
+    is simulated until its spheres rest or for ``max_batch_time`` simulated seconds. Stops early
+    once ``wall_limit`` seconds have passed. Fills ``foam.spheres``; returns the fraction poured.
+    """
+    rng = np.random.default_rng([foam.seed, 2])
+    xs, ys = grid(foam.region, PROFILE_STEP)
+    F = profile(foam, xs, ys)
+    mean_r = (foam.radius_min + foam.radius_max) / 2
+    cell = (xs[1] - xs[0]) * (ys[1] - ys[0])
+    total = int(F.sum() * cell * PACKING / (4 / 3 * np.pi * mean_r ** 3))
+    weights = (F / F.sum()).ravel() if F.sum() > 0 else None
+    client = world.client
+    pb.setPhysicsEngineParameter(contactBreakingThreshold=0.001, physicsClientId=client)
+    top = max(pb.getAABB(b, physicsClientId=client)[1][2] for b in world.objects) if world.objects else foam.floor
+    start, poured = time.perf_counter(), 0
+    shapes, radii = {}, []
+    while poured < total and (wall_limit is None or time.perf_counter() - start < wall_limit):
+        n = min(batch, total - poured)
+        cells = rng.choice(F.size, size=n, p=weights)
+        x = xs[cells % len(xs)] + rng.uniform(-0.5, 0.5, n) * (xs[1] - xs[0])
+        y = ys[cells // len(xs)] + rng.uniform(-0.5, 0.5, n) * (ys[1] - ys[0])
+        z = top + 0.01 + rng.uniform(0, 0.05, n)
+        r = np.round(rng.uniform(foam.radius_min, foam.radius_max, n), 4)
+        for radius in np.unique(r):
+            if radius not in shapes:
+                shapes[radius] = (pb.createCollisionShape(pb.GEOM_SPHERE, radius=radius, physicsClientId=client),
+                                  pb.createVisualShape(pb.GEOM_SPHERE, radius=radius, rgbaColor=foam.color,
+                                                       physicsClientId=client))
+            col, vis = shapes[radius]
+            at = np.c_[x, y, z][r == radius]
+            ids = pb.createMultiBody(1e-4, col, vis, batchPositions=at.tolist(), useMaximalCoordinates=1,
+                                     physicsClientId=client)
+            world.foam_spheres += list(np.atleast_1d(ids))
+            radii += [float(radius)] * len(at)
+        poured += n
+        for _ in range(int(max_batch_time * 240) // 12):
+            for _ in range(12):
+                pb.stepSimulation(physicsClientId=client)
+            speeds = [np.linalg.norm(pb.getBaseVelocity(b, physicsClientId=client)[0]) for b in world.foam_spheres[-n:]]
+            if max(speeds) < 0.02 or (wall_limit is not None and time.perf_counter() - start > wall_limit):
+                break
+    states = [pb.getBasePositionAndOrientation(b, physicsClientId=client)[0] for b in world.foam_spheres]
+    foam.spheres = np.c_[np.asarray(states).reshape(-1, 3), radii]
+    if poured < total:
+        log.info("naive foam: stopped after %.0f s with %d of %d spheres poured", time.perf_counter() - start,
+                 poured, total)
+    return poured / max(total, 1)

@@ -1,0 +1,257 @@
+"""``amodal generate``: scenes -> samples in the unified format, parallel, sharded and resumable.
+
+A task is one scene ``{"scene": i, "seed": s}``; scene seeds come from ``SeedSequence([seed,
+i])``, so a scene is the same whichever worker or cluster slice makes it. A scene yields one
+sample per view, keyed ``s<scene:06d>_v<view>``, in split ``val`` for about ``val_fraction`` of
+the scenes (chosen by the scene seed) and ``train`` otherwise.
+
+Per sample: instances are the objects with at least ``min_visible_px`` visible pixels (instance
+id = object index + 1, the same in every view of a scene); the others stay in provenance.
+``sample.meta`` (the provenance; everything needed to rebuild the scene with
+:func:`rebuild_world`):
+
+- ``generator``: ``"amodal generate"``, ``datagen_version``: layout version of the meta
+- ``scene_index``, ``scene_seed``, ``view``: which scene and which of its views
+- ``scene``: :meth:`datagen.scene.Scene.to_dict` (support, objects with ``mesh_id``, ``scale``,
+  ``color``, ``position``, ``orientation``; foam parameters with its ``seed`` and the checksum
+  of the placed spheres; all cameras and lights)
+- ``camera``: this view's camera (``K``, ``width``, ``height``, ``world_from_camera``,
+  ``near``, ``far``), ``light``: this view's light
+- ``instance_objects``: scene object index of each instance; ``objects_in_view``: indices of
+  objects with any visible pixel
+- ``depth_noise``: ``"none"`` or ``"realsense"``; ``counters``: ``small_objects`` (objects in
+  view but under ``min_visible_px``)
+"""
+from __future__ import annotations
+
+import functools
+import time
+from dataclasses import asdict, dataclass, field
+from pathlib import Path
+from typing import Callable, Iterator
+
+import numpy as np
+import pybullet as pb
+
+from datagen.assets import Library
+from datagen.builder import World, add_foam, build_world
+from datagen.compose import SceneRanges, compose
+from datagen.foam import place_foam, pour_foam
+from datagen.masks import amodal_masks
+from datagen.noise import realsense
+from datagen.physics import drop
+from datagen.render.pybullet_render import PyBulletRenderer
+from datagen.scene import Scene
+from manifests import jobs
+from manifests.errors import InputError
+from manifests.sample import Sample
+
+DATAGEN_VERSION = 1
+SHARD_SCENES = 8  # 40 images per shard at 5 views: fine-grained resume, enough shards for the workers
+REALSENSE_DEPTH_SCALE = 1e-3
+
+
+@dataclass
+class GenerateConfig:
+    """Everything ``amodal generate`` takes (see its ``--help``); ``foam_depth`` in metres.
+
+    ``naive`` (benchmark only) switches to the baseline: every foam sphere poured and simulated
+    (stopped after ``naive_foam_limit`` wall seconds) and amodal masks over the full image."""
+
+    scenes: int = 10
+    views: int = 5
+    setup: str = "mixed"
+    objects_per_scene: tuple[int, int] = (3, 15)
+    foam_depth: tuple[float, float] = (0.0, 0.06)
+    classes: list[str] = field(default_factory=list)
+    seed: int = 0
+    width: int = 640
+    height: int = 480
+    objects_dir: str | None = None
+    cache_dir: str | None = None
+    depth_noise: str = "none"
+    min_visible_px: int = 50
+    val_fraction: float = 0.1
+    shard_scenes: int = SHARD_SCENES
+    renderer: str = "pybullet"
+    samples: int = 16
+    denoise: bool = False
+    naive: bool = False
+    naive_foam_limit: float = 300.0
+
+    def validate(self) -> None:
+        """Raise InputError for values no scene can be made with."""
+        lo, hi = self.objects_per_scene
+        checks = [(self.scenes >= 1, f"--scenes {self.scenes}: need >= 1"),
+                  (self.views >= 1, f"--views {self.views}: need >= 1"),
+                  (self.setup in ("tabletop", "bin", "mixed"), f"--setup {self.setup!r}: use tabletop, bin or mixed"),
+                  (1 <= lo <= hi <= 40, f"--objects-per-scene {lo}:{hi}: need 1 <= MIN <= MAX <= 40"),
+                  (0 <= self.foam_depth[0] <= self.foam_depth[1] <= 0.2,
+                   f"--foam-depth {self.foam_depth[0] * 100:g}:{self.foam_depth[1] * 100:g}: "
+                   f"need 0 <= MIN <= MAX <= 20 cm"),
+                  (16 <= self.width <= 4096 and 16 <= self.height <= 4096,
+                   f"--width/--height {self.width}x{self.height}: need 16..4096"),
+                  (self.depth_noise in ("none", "realsense"),
+                   f"--depth-noise {self.depth_noise!r}: use none or realsense"),
+                  (self.min_visible_px >= 1, f"--min-visible-px {self.min_visible_px}: need >= 1"),
+                  (0 <= self.val_fraction <= 1, f"--val-fraction {self.val_fraction}: need 0..1"),
+                  (self.shard_scenes >= 1, f"--shard-scenes {self.shard_scenes}: need >= 1"),
+                  (self.renderer in ("pybullet", "blender"), f"--renderer {self.renderer!r}: use pybullet or blender"),
+                  (self.samples >= 1, f"--samples {self.samples}: need >= 1")]
+        for ok, message in checks:
+            if not ok:
+                raise InputError(message)
+        if self.renderer == "blender":
+            from datagen.render.blender_render import require_bpy
+            require_bpy(self.denoise)
+
+    def library(self) -> Library:
+        """The object library this config draws from."""
+        return Library(self.cache_dir, self.objects_dir)
+
+    def ranges(self, library: Library) -> SceneRanges:
+        """The scene ranges with the class list resolved against ``library``."""
+        return SceneRanges(setup=self.setup, objects=tuple(self.objects_per_scene),
+                           classes=tuple(library.expand(self.classes)), foam_depth=tuple(self.foam_depth),
+                           width=self.width, height=self.height, views=self.views)
+
+
+def scene_seed(seed: int, index: int) -> int:
+    """The seed of scene ``index`` of a run with ``seed``."""
+    return int(np.random.SeedSequence([seed, index]).generate_state(1)[0])
+
+
+def tasks(config: GenerateConfig) -> list[dict]:
+    """One task per scene."""
+    return [{"scene": i, "seed": scene_seed(config.seed, i)} for i in range(config.scenes)]
+
+
+class Timer:
+    """Seconds spent per stage, summed over calls (``with timer("render"): ...``); ``clock`` is
+    ``time.perf_counter`` (wall) or e.g. ``time.process_time`` (this process's CPU time)."""
+
+    def __init__(self, clock: Callable[[], float] = time.perf_counter):
+        self.clock = clock
+        self.seconds: dict[str, float] = {}
+
+    def __call__(self, stage: str) -> "Timer":
+        self._stage = stage
+        return self
+
+    def __enter__(self) -> None:
+        self._start = self.clock()
+
+    def __exit__(self, *exc) -> None:
+        self.seconds[self._stage] = self.seconds.get(self._stage, 0.0) + self.clock() - self._start
+
+
+def make_world(scene: Scene, client: int, library: Library, timer: Timer, *, naive: bool = False,
+               naive_foam_limit: float | None = None) -> World:
+    """Build ``scene`` in ``client``, drop its objects and add its foam (timed per stage); ``naive``
+    pours every sphere instead (for at most ``naive_foam_limit`` wall seconds)."""
+    with timer("physics"):
+        world = build_world(scene, client, library, foam=False)
+        drop(world, scene.objects)
+    if scene.foam is not None:
+        with timer("foam"):
+            if naive:
+                pour_foam(scene.foam, world, wall_limit=naive_foam_limit)
+            else:
+                place_foam(scene.foam, PyBulletRenderer(world))
+                add_foam(world, scene.foam)
+    return world
+
+
+def make_renderer(config: GenerateConfig, world: World, scene: Scene, library: Library):
+    """The renderer ``config.renderer`` names, for ``world`` built from ``scene``."""
+    if config.renderer == "blender":
+        from datagen.render.blender_render import BlenderConfig, BlenderRenderer
+        return BlenderRenderer(world, scene, library, BlenderConfig(samples=config.samples, denoise=config.denoise))
+    return PyBulletRenderer(world)
+
+
+def _split(seed: int, val_fraction: float) -> str:
+    return "val" if np.random.default_rng([seed, 7]).random() < val_fraction else "train"
+
+
+def scene_samples(config: GenerateConfig, task: dict, timer: Timer | None = None) -> Iterator[tuple[Sample, str]]:
+    """All views of one scene as ``(sample, split)`` pairs."""
+    timer = timer or Timer()
+    library = config.library()
+    scene = compose(task["seed"], config.ranges(library), library)
+    split = _split(task["seed"], config.val_fraction)
+    client = pb.connect(pb.DIRECT)
+    try:
+        world = make_world(scene, client, library, timer, naive=config.naive,
+                           naive_foam_limit=config.naive_foam_limit)
+        renderer = make_renderer(config, world, scene, library)
+        noise_rng = np.random.default_rng([task["seed"], 3])
+        out = []
+        for view, (camera, light) in enumerate(zip(scene.cameras, scene.lights)):
+            with timer("render"):
+                frame = renderer.render(camera, light)
+            counts = np.bincount(frame.labels.ravel(), minlength=len(scene.objects) + 1)[1:]
+            instances = [k for k in range(len(scene.objects)) if counts[k] >= config.min_visible_px]
+            with timer("masks"):
+                amodal = amodal_masks(renderer, camera, instances, naive=config.naive)
+            depth, scale = frame.depth, None
+            if config.depth_noise == "realsense":
+                depth, scale = realsense(depth, np.asarray(camera.K), noise_rng), REALSENSE_DEPTH_SCALE
+            ids = np.array(instances, dtype=np.int64) + 1
+            visible = frame.labels[None] == ids[:, None, None]
+            out.append((Sample(rgb=frame.rgb, depth=depth, K=np.asarray(camera.K), visible_masks=visible,
+                               amodal_masks=amodal, instance_ids=ids,
+                               categories=[scene.objects[k].category for k in instances],
+                               meta=_meta(config, task, scene, view, instances, counts), depth_scale=scale,
+                               key=f"s{task['scene']:06d}_v{view}"), split))
+        return iter(out)
+    finally:
+        pb.disconnect(client)
+
+
+def _meta(config: GenerateConfig, task: dict, scene: Scene, view: int, instances: list[int],
+          counts: np.ndarray) -> dict:
+    """The provenance of one view (see the module docstring)."""
+    return {"generator": "amodal generate", "datagen_version": DATAGEN_VERSION,
+            "scene_index": task["scene"], "scene_seed": task["seed"], "view": view, "scene": scene.to_dict(),
+            "camera": asdict(scene.cameras[view]), "light": asdict(scene.lights[view]),
+            "instance_objects": instances, "objects_in_view": [int(k) for k in np.flatnonzero(counts)],
+            "depth_noise": config.depth_noise,
+            "counters": {"small_objects": int(((counts > 0) & (counts < config.min_visible_px)).sum())}}
+
+
+def rebuild_world(meta: dict, client: int, library: Library, *, foam: bool = True,
+                  foam_bodies: bool = False) -> tuple[Scene, World]:
+    """The scene of a generated sample's ``meta`` rebuilt in ``client``, foam regenerated exactly.
+
+    Raises InputError when the regenerated foam does not match the recorded checksum (a
+    different PyBullet version or object library).
+    """
+    scene = Scene.from_dict(meta["scene"])
+    world = build_world(scene, client, library, foam=False)
+    if foam and scene.foam is not None:
+        place_foam(scene.foam, PyBulletRenderer(world))
+        recorded = meta["scene"]["foam"]["sphere_sha256"]
+        if scene.foam.sphere_digest() != recorded:
+            raise InputError(f"scene {meta.get('scene_index')}: regenerated foam differs from the recorded one")
+        add_foam(world, scene.foam, bodies=foam_bodies)
+    return scene, world
+
+
+def _describe(task: dict) -> str:
+    return f"scene {task['scene']}"
+
+
+def run(config: GenerateConfig, out_dir: str | Path, *, workers: int = 1, slice_: tuple[int, int] | None = None,
+        version: str = "", show_progress: bool | None = None) -> Path:
+    """Generate (or resume) the dataset of ``config`` into ``out_dir``; returns the manifest path.
+
+    The producer record holds ``config`` without ``cache_dir`` (which changes no output)."""
+    config.validate()
+    config.library().expand(config.classes)
+    recorded = {k: v for k, v in asdict(config).items() if k != "cache_dir"}
+    producer = {"tool": "amodal generate", "version": version, "config": recorded, "seed": config.seed}
+    job = jobs.Job(out_dir=Path(out_dir), name=Path(out_dir).name or "generated", producer=producer,
+                   tasks=tasks(config), produce=functools.partial(scene_samples, config),
+                   shard_size=config.shard_scenes, describe=_describe, unit="scene")
+    return jobs.run(job, workers=workers, slice_=slice_, show_progress=show_progress)

@@ -1,0 +1,68 @@
+"""``amodal generate`` in-process: a tiny dataset, --shard slices that merge into the whole, and
+one-line errors (exit 2) for bad input."""
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+
+import manifests
+from amodal.cli import main
+from datagen_fixtures import cache_dir  # noqa: F401
+
+TINY = ["--views", "1", "--width", "64", "--height", "48", "--objects-per-scene", "2:3", "--shard-scenes", "1"]
+
+
+def test_generate_smoke(tmp_path, cache_dir, capsys):
+    out = tmp_path / "ds"
+    assert main(["generate", "--out", str(out), "--scenes", "2", "--depth-noise", "realsense", "--setup", "bin",
+                 "--classes", "mug", "duck", "--cache", str(cache_dir), *TINY]) == 0
+    assert "wrote" in capsys.readouterr().out
+    ds = manifests.load(out)
+    assert len(ds) == 2 and set(ds.manifest["producer"]["config"]["classes"]) == {"mug", "duck"}
+    s = ds[0]
+    assert s.rgb.shape == (48, 64, 3) and set(s.categories) <= {"mug", "duck"}
+    assert 0.15 < (s.depth == 0).mean() < 0.4
+    assert s.meta["depth_noise"] == "realsense" and s.meta["scene"]["setup"]["kind"] == "bin"
+
+
+def test_shard_slices_merge_into_the_whole(tmp_path, cache_dir):
+    common = ["--scenes", "3", "--cache", str(cache_dir), *TINY]
+    assert main(["generate", "--out", str(tmp_path / "whole"), *common]) == 0
+    for i in range(2):
+        assert main(["generate", "--out", str(tmp_path / f"part{i}"), "--shard", f"{i}/2", *common]) == 0
+    assert main(["manifest", "merge", str(tmp_path / "part0"), str(tmp_path / "part1"),
+                 "--out", str(tmp_path / "merged")]) == 0
+    whole, merged = manifests.load(tmp_path / "whole"), manifests.load(tmp_path / "merged")
+    assert whole.keys == merged.keys
+    assert all(np.array_equal(whole[i].rgb, merged[i].rgb) for i in range(len(whole)))
+
+
+@pytest.mark.parametrize("args, message", [
+    (["--objects-per-scene", "5:2"], "--objects-per-scene 5:2"),
+    (["--classes", "unicorn"], "unknown class 'unicorn'"),
+    (["--objects", "/no/such/folder"], "--objects /no/such/folder: not a folder"),
+    (["--foam-depth", "4:1"], "--foam-depth 4:1"),
+    (["--workers", "0"], "--workers must be >= 1"),
+    (["--shard", "3/2"], "--shard 3/2"),
+])
+def test_bad_input_is_one_line_and_exit_2(tmp_path, cache_dir, capsys, args, message):
+    assert main(["generate", "--out", str(tmp_path / "bad"), "--scenes", "1", "--cache", str(cache_dir),
+                 *TINY, *args]) == 2
+    err = capsys.readouterr().err.strip()
+    assert err.startswith("amodal: error: ") and message in err and "\n" not in err
+
+
+def test_unparsable_range_is_a_usage_error(tmp_path, capsys):
+    with pytest.raises(SystemExit) as exc:
+        main(["generate", "--out", str(tmp_path / "bad"), "--foam-depth", "deep"])
+    assert exc.value.code == 2 and "MIN:MAX" in capsys.readouterr().err
+
+
+def test_resuming_into_another_job_is_refused(tmp_path, cache_dir, capsys):
+    out = tmp_path / "ds"
+    assert main(["generate", "--out", str(out), "--scenes", "1", "--cache", str(cache_dir), *TINY]) == 0
+    assert main(["generate", "--out", str(out), "--scenes", "1", "--seed", "9", "--cache", str(cache_dir), *TINY]) == 2
+    assert "different job" in capsys.readouterr().err
+    assert json.loads((out / "job.json").read_text())["producer"]["seed"] == 0

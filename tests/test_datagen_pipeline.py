@@ -1,0 +1,129 @@
+"""The generator end to end: identical output for any worker count, resume after a real SIGKILL,
+foam that really occludes (more foam, more occlusion, same amodal masks), ground truth that
+survives writing and reading, and provenance that rebuilds the exact image."""
+from __future__ import annotations
+
+import os
+import signal
+import subprocess
+import sys
+import time
+
+import numpy as np
+import pybullet as pb
+import pytest
+
+import manifests
+from datagen.pipeline import rebuild_world, run, scene_samples, tasks
+from datagen.render.pybullet_render import PyBulletRenderer
+from datagen.scene import Camera, Light
+from datagen_fixtures import cache_dir, connect, tiny_config  # noqa: F401
+
+
+def _samples(path):
+    ds = manifests.load(path)
+    return [ds[i] for i in range(len(ds))]
+
+
+def _same(a, b) -> None:
+    assert [s.key for s in a] == [s.key for s in b]
+    for x, y in zip(a, b):
+        for name in ("rgb", "depth", "visible_masks", "amodal_masks", "instance_ids", "K"):
+            assert np.array_equal(getattr(x, name), getattr(y, name)), f"{x.key}: {name} differs"
+        assert x.meta == y.meta and x.categories == y.categories
+
+
+@pytest.fixture(scope="module")
+def generated(tmp_path_factory, cache_dir):
+    """One small foam dataset made with one worker: (config, manifest path)."""
+    config = tiny_config(cache_dir, scenes=3, val_fraction=0.5)
+    return config, run(config, tmp_path_factory.mktemp("gen") / "one")
+
+
+def test_any_number_of_workers_gives_the_same_dataset(generated, tmp_path):
+    config, one = generated
+    two = run(config, tmp_path / "two", workers=2)
+    _same(_samples(one), _samples(two))
+
+
+def test_ground_truth_survives_writing(generated):
+    config, path = generated
+    ds = manifests.load(path)
+    splits = {}
+    assert len(ds) == config.scenes * config.views
+    for i in range(len(ds)):
+        s = ds[i]
+        assert not (s.visible_masks & ~s.amodal_masks).any()
+        rate = (s.amodal_masks & ~s.visible_masks).sum((1, 2)) / np.maximum(s.amodal_masks.sum((1, 2)), 1)
+        np.testing.assert_allclose(s.occluded_rate, rate)
+        assert (s.visible_masks.sum((1, 2)) >= config.min_visible_px).all()
+        objects = s.meta["scene"]["objects"]
+        assert s.instance_ids.tolist() == [k + 1 for k in s.meta["instance_objects"]]
+        assert s.categories == [objects[k]["category"] for k in s.meta["instance_objects"]]
+        assert np.array_equal(s.K, np.asarray(s.meta["camera"]["K"]))
+        assert "foam" not in s.categories
+        splits.setdefault(s.meta["scene_index"], set()).add(_split_of(ds, s.key))
+    assert all(len(v) == 1 for v in splits.values())
+
+
+def _split_of(ds, key: str) -> str:
+    return next(name for name, keys in ds.manifest["splits"].items() if key in keys)
+
+
+def test_provenance_rebuilds_the_exact_image(generated):
+    config, path = generated
+    sample = next(s for s in _samples(path) if s.meta["scene"]["foam"] is not None)
+    client = connect()
+    try:
+        _, world = rebuild_world(sample.meta, client, config.library())
+        frame = PyBulletRenderer(world).render(Camera(**sample.meta["camera"]), Light(**sample.meta["light"]))
+    finally:
+        pb.disconnect(client)
+    assert np.array_equal(frame.rgb, sample.rgb)
+    assert np.array_equal(frame.depth, sample.depth)
+
+
+def test_resume_after_sigkill(tmp_path, cache_dir):
+    out = tmp_path / "killed"
+    args = ["--out", str(out), "--scenes", "4", "--views", "1", "--width", "64", "--height", "48",
+            "--shard-scenes", "1", "--objects-per-scene", "3:4", "--cache", str(cache_dir)]
+    proc = subprocess.Popen([sys.executable, "-m", "amodal", "generate", *args], stdout=subprocess.DEVNULL,
+                            stderr=subprocess.DEVNULL, env=dict(os.environ))
+    first = out / "shards" / "shard-00000.json"
+    deadline = time.monotonic() + 60
+    while not first.exists() and proc.poll() is None and time.monotonic() < deadline:
+        time.sleep(0.05)
+    proc.send_signal(signal.SIGKILL)
+    proc.wait()
+    assert first.exists() and not (out / "manifest.json").exists()
+    kept = (out / "shards" / "shard-00000.h5").read_bytes()
+    from amodal.cli import main
+    assert main(["generate", *args]) == 0
+    assert (out / "shards" / "shard-00000.h5").read_bytes() == kept
+    config = tiny_config(cache_dir, scenes=4, views=1, width=64, height=48, objects_per_scene=(3, 4),
+                         foam_depth=(0.0, 0.06))
+    fresh = run(config, tmp_path / "fresh")
+    _same(_samples(out), _samples(fresh))
+
+
+def test_more_foam_occludes_more(cache_dir):
+    rates = []
+    amodal = None
+    for depth in (0.0, 0.02, 0.05):
+        config = tiny_config(cache_dir, scenes=3, views=1, width=128, height=96, setup="tabletop",
+                             objects_per_scene=(4, 6), foam_depth=(depth, depth), min_visible_px=1)
+        per_instance = {}
+        masks = {}
+        for task in tasks(config):
+            for sample, _ in scene_samples(config, task):
+                for k, i in enumerate(sample.instance_ids):
+                    per_instance[(sample.key, int(i))] = sample.occluded_rate[k]
+                    masks[(sample.key, int(i))] = sample.amodal_masks[k]
+        if amodal is not None:
+            for key in set(masks) & set(amodal):
+                assert np.array_equal(masks[key], amodal[key]), "foam must not change amodal masks"
+            assert all(per_instance[key] >= previous[key] - 1e-12 for key in set(per_instance) & set(previous))
+        amodal, previous = masks, per_instance
+        rates.append(np.mean(list(per_instance.values())))
+    assert rates[0] < rates[1] < rates[2], rates
+    assert rates[2] - rates[0] > 0.1, rates
