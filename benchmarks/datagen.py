@@ -10,23 +10,19 @@ its cost (and the speed-up a lower bound) when the pour did not finish.
 Stage times are this process's CPU time (the machine is shared, so wall time is noisy); write =
 encoding and writing the shards through ``manifests.Writer``.
 
-    python benchmarks/datagen.py [--scenes 4] [--naive-scenes 1] [--naive-limit 120]
+    python -m benchmarks.datagen [--scenes 4] [--naive-scenes 1] [--naive-limit 120]
 """
 from __future__ import annotations
 
 import argparse
 import logging
-import sys
 import tempfile
 import time
 from dataclasses import replace
 from pathlib import Path
 
-# Run as a script, this file's folder comes first on sys.path and its name hides the datagen package.
-sys.path[:] = [p for p in sys.path if Path(p or ".").resolve() != Path(__file__).resolve().parent]
-
-import manifests  # noqa: E402
-from datagen.pipeline import GenerateConfig, Timer, scene_samples, tasks  # noqa: E402
+import manifests
+from datagen.pipeline import GenerateConfig, Timer, scene_samples, tasks
 
 STAGES = ("physics", "foam", "render", "masks", "write")
 DATASET_IMAGES = 50_000

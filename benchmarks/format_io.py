@@ -8,7 +8,7 @@ up front (as a training loader would), then each read decodes two PNGs and the i
 
 Each layout is read in three interleaved rounds of the same random order; the best round counts.
 
-    python benchmarks/format_io.py [--images 100] [--reads 300]
+    python -m benchmarks.format_io [--images 100] [--reads 300]
 """
 from __future__ import annotations
 

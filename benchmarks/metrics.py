@@ -10,12 +10,11 @@ Both are run on the same scenes, their numbers are checked to agree, and the rat
 Then a 111-image OSD-size manifest is written and evaluated end to end with ``amodal eval``'s
 library call (decode + convex-hull baseline + metrics).
 
-    .venv/bin/python benchmarks/metrics.py [--images 20] [--loop-images 2] [--osd-images 111]
+    python -m benchmarks.metrics [--images 20] [--loop-images 2] [--osd-images 111]
 """
 from __future__ import annotations
 
 import argparse
-import sys
 import tempfile
 import time
 from pathlib import Path
@@ -24,12 +23,9 @@ import cv2
 import numpy as np
 from scipy.optimize import linear_sum_assignment
 
-ROOT = Path(__file__).resolve().parents[1]
-sys.path.insert(0, str(ROOT))
-
-import manifests  # noqa: E402
-from lacnet.evaluate import EvalConfig, evaluate, score_image  # noqa: E402
-from manifests.progress import progress  # noqa: E402
+import manifests
+from lacnet.evaluate import EvalConfig, evaluate, score_image
+from manifests.progress import progress
 
 H, W, N = 480, 640, 20
 

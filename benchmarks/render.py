@@ -16,29 +16,25 @@ objects under 3-5 cm of foam, 640x480 views. Printed:
 - geometry agreement with PyBullet on the same views: mean visible-mask IoU of the instances
   (>= 50 px) and the depth difference where both see the same object.
 
-    python benchmarks/render.py [--views 1] [--seed 2] [--objects 15] [--picture renderers.png]
+    python -m benchmarks.render [--views 1] [--seed 2] [--objects 15] [--picture renderers.png]
 """
 from __future__ import annotations
 
 import argparse
 import re
-import sys
 import tempfile
 import time
 from pathlib import Path
 
-# Run as a script, this folder comes first on sys.path and benchmarks/datagen.py hides the package.
-sys.path[:] = [p for p in sys.path if Path(p or ".").resolve() != Path(__file__).resolve().parent]
+import numpy as np
+import pybullet as pb
 
-import numpy as np  # noqa: E402
-import pybullet as pb  # noqa: E402
-
-from datagen.assets import Library  # noqa: E402
-from datagen.compose import SceneRanges, compose  # noqa: E402
-from datagen.pipeline import Timer, make_world  # noqa: E402
-from datagen.render.blender_render import BlenderConfig, BlenderRenderer, require_bpy  # noqa: E402
-from datagen.render.pybullet_render import PyBulletRenderer  # noqa: E402
-from manifests import draw  # noqa: E402
+from datagen.assets import Library
+from datagen.compose import SceneRanges, compose
+from datagen.pipeline import Timer, make_world
+from datagen.render.blender_render import BlenderConfig, BlenderRenderer, require_bpy
+from datagen.render.pybullet_render import PyBulletRenderer
+from manifests import draw
 
 MIN_VISIBLE_PX = 50
 BUILD_SPHERES = (10_000, 50_000)

@@ -1,0 +1,98 @@
+"""``amodal grasp points|replay``: grasp points from masks, and top grasps replayed with a Kinova
+Gen2 arm in PyBullet on the rebuilt scenes of generated images (the paper's Good / Poor / Fail).
+
+Both print a per-class markdown table, then the same table as one line of JSON; ``--out`` writes
+the full report (settings and every point or trial) as JSON.
+"""
+from __future__ import annotations
+
+import argparse
+import json
+
+MASK_HELP = ("masks the grasp point is the centre of: visible (the given visible masks, the paper's "
+             "baseline), gt-amodal (the ground-truth full masks), convex-hull (the visible masks' "
+             "hulls), or a LAC-Net checkpoint file (fed the visible masks)")
+
+
+def _common(p: argparse.ArgumentParser) -> None:
+    from lacnet.grasp.points import METHODS
+    p.add_argument("--manifest", required=True, metavar="M", help="manifest.json, or the folder holding it")
+    p.add_argument("--split", metavar="S", default=None, help="use this split only (default: every image)")
+    p.add_argument("--masks", required=True, metavar="visible|gt-amodal|CHECKPOINT", help=MASK_HELP)
+    p.add_argument("--point", choices=METHODS, default="centroid",
+                   help="grasp pixel: the mask's centroid (the paper, default) or its innermost pixel "
+                        "(farthest from its edge; stays on curved objects such as bananas)")
+    p.add_argument("--device", default="cpu", help="torch device a checkpoint runs on (default cpu)")
+
+
+def register(sub: argparse._SubParsersAction) -> None:
+    """Add ``grasp`` and its two actions."""
+    parser = sub.add_parser("grasp", help="grasp points from masks; Kinova grasp replay in PyBullet",
+                            description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    actions = parser.add_subparsers(dest="action", metavar="ACTION", required=True)
+    points = actions.add_parser(
+        "points", help="grasp point of every instance and its Region A/B on the true full mask",
+        description="Compute the grasp point of every instance of any manifest (also converted real "
+                    "data): pixel, gripper angle, 3-D point from depth and K (camera frame; world frame "
+                    "for generated images), and where it falls on the ground-truth full mask cut in "
+                    "three equal-area parts along its principal axis: Region A (middle third), B "
+                    "(outer thirds) or outside.")
+    _common(points)
+    points.add_argument("--out", metavar="points.json", default=None, help="write the points and the table as JSON")
+    points.set_defaults(func=run_points)
+    rep = actions.add_parser(
+        "replay", help="replay top grasps with a Kinova arm on the rebuilt scenes (Good/Poor/Fail)",
+        description="Rebuild each generated image's scene from its provenance, put a Kinova Gen2 "
+                    "j2n6s300 arm beside it and replay one top grasp per instance at the grasp point "
+                    "of the chosen masks: descend, close, lift 10 cm, hold. Good: held with the gripper "
+                    "centre in Region A of the true full mask; Poor: held, Region B; Fail: not held "
+                    "(with the reason). Needs images made by 'amodal generate'.")
+    _common(rep)
+    rep.add_argument("--trials", type=int, default=None, metavar="N",
+                     help="replay the first N trials (image instances) in manifest order (default: all)")
+    rep.add_argument("--scene", choices=("single", "multi", "any"), default="single",
+                     help="images of scenes with one object (default, as the paper), several, or any")
+    rep.add_argument("--min-occluded", type=float, default=0.0, metavar="R",
+                     help="replay only instances with an occluded rate of at least R, 0..1 (default 0: all)")
+    rep.add_argument("--objects", default=None, metavar="DIR",
+                     help="the folder of user meshes the images were generated with (default: the one "
+                          "recorded in the manifest)")
+    rep.add_argument("--out", metavar="report.json", default=None, help="write the report as JSON")
+    rep.add_argument("--gui-video", metavar="FILE", default=None,
+                     help="also record every trial from an oblique view into this video (.mp4, or .avi "
+                          "for Motion-JPEG), foam drawn; slower")
+    rep.set_defaults(func=run_replay)
+
+
+def _print(report: dict, text: str, out: str | None) -> None:
+    from manifests import atomic
+    if out:
+        atomic.write_json(out, report)
+    print(text, end="")
+    print(json.dumps({"masks": report["settings"]["masks"], "table": report["table"]}))
+
+
+def run_points(args: argparse.Namespace) -> int:
+    """Compute and print the grasp points' region table."""
+    from lacnet.grasp.survey import render_markdown, survey
+    report = survey(args.manifest, masks=args.masks, split=args.split, method=args.point, device=args.device)
+    _print(report, render_markdown(report), args.out)
+    return 0
+
+
+def run_replay(args: argparse.Namespace) -> int:
+    """Replay the trials and print the Good / Poor / Fail table."""
+    from lacnet.grasp.replay import ReplayConfig, render_markdown, replay
+    from lacnet.grasp.video import Recorder
+    from manifests.errors import InputError
+    if args.trials is not None and args.trials < 1:
+        raise InputError(f"--trials {args.trials}: need >= 1")
+    config = ReplayConfig(manifest=args.manifest, masks=args.masks, split=args.split, trials=args.trials,
+                          scene=args.scene, min_occluded=args.min_occluded, method=args.point, device=args.device,
+                          objects_dir=args.objects, foam_visuals=args.gui_video is not None)
+    recorder = Recorder(args.gui_video, config.grasp.time_step) if args.gui_video else None
+    report = replay(config, recorder)
+    if recorder is not None:
+        recorder.write()
+    _print(report, render_markdown(report), args.out)
+    return 0

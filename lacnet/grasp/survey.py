@@ -1,0 +1,74 @@
+"""Grasp points of every instance of any manifest, and the Region A / B of each against the
+ground-truth full mask (``amodal grasp points``): no scene, robot or provenance needed.
+
+One record per instance: ``pixel`` (u, v) of the grasp point, ``closing_angle`` (rad, image
+plane, from +u towards +v) of the gripper across the mask's minor axis, ``region`` (A, B or
+outside) of the pixel on the ground-truth amodal mask, and when the image has K and a valid
+depth near the pixel: ``depth`` (m), ``point_camera`` (3,) m (OpenCV camera frame); with the
+camera pose of a generated image also ``point_world`` (3,) m, ``yaw`` (rad) and ``width`` (m)
+of the top grasp. ``error`` says why a part is missing (empty mask, no valid depth, no K).
+"""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+import manifests
+from lacnet.grasp.points import (GraspPointError, back_project, grasp_pixel, principal_axes,
+                                 robust_depth, top_grasp)
+from lacnet.grasp.regions import REGIONS, split_regions
+from lacnet.grasp.sources import mask_source
+from lacnet.grasp.table import count_by_class, markdown
+from manifests.progress import progress
+
+NO_POINT = "none"
+SURVEY_REGIONS = REGIONS + (NO_POINT,)
+
+
+def point_record(sample: manifests.Sample, k: int, mask: np.ndarray, method: str) -> dict:
+    """The grasp point of ``mask`` for instance ``k`` of ``sample`` (module docstring)."""
+    record = {"key": sample.key, "instance_id": int(sample.instance_ids[k]), "category": sample.categories[k],
+              "occluded_rate": float(sample.occluded_rate[k]), "region": NO_POINT, "error": None}
+    try:
+        pixel = grasp_pixel(mask, method)
+        axes = principal_axes(mask)
+        record.update(pixel=[float(pixel[0]), float(pixel[1])],
+                      closing_angle=float(math.atan2(axes.minor[1], axes.minor[0])))
+        record["region"] = split_regions(sample.amodal_masks[k]).classify(pixel)
+        if sample.K is None:
+            raise GraspPointError("no camera intrinsics: no 3-D point")
+        pose = (sample.meta.get("camera") or {}).get("world_from_camera")
+        if pose is None:
+            z = robust_depth(sample.depth, pixel)
+            record.update(depth=z, point_camera=back_project(pixel, z, sample.K).tolist())
+        else:
+            grasp = top_grasp(mask, sample.depth, sample.K, np.asarray(pose), method=method)
+            record.update(depth=grasp.depth, point_camera=grasp.point_camera.tolist(),
+                          point_world=grasp.point_world.tolist(), yaw=grasp.yaw, width=grasp.width)
+    except GraspPointError as exc:
+        record["error"] = str(exc)
+    return record
+
+
+def survey(manifest: str, *, masks: str = "gt-amodal", split: str | None = None, method: str = "centroid",
+           device: str = "cpu") -> dict:
+    """Grasp points of every instance; the report (settings, per-class region table, points)."""
+    ds = manifests.load(manifest, split=split)
+    predictor, source = mask_source(masks, device=device)
+    records = []
+    for i in progress(range(len(ds)), total=len(ds), desc="grasp points", unit="image"):
+        sample = ds[i]
+        chosen = predictor(sample, sample.visible_masks)
+        records += [point_record(sample, k, chosen[k], method) for k in range(len(sample))]
+    settings = {"manifest": str(ds.path), "split": split, "point": method, "images": len(ds),
+                "instances": len(records), **source}
+    return {"settings": settings, "table": count_by_class(records, "region", SURVEY_REGIONS), "points": records}
+
+
+def render_markdown(report: dict) -> str:
+    """Where the grasp points fall on the ground-truth full masks, per class, as markdown."""
+    st = report["settings"]
+    title = (f"## Grasp points: {st['masks']} masks, {st['point']} points, {st['instances']} instances "
+             f"of {st['images']} images (split {st['split'] or 'all'}); region on the ground-truth full mask")
+    return f"{title}\n\n{markdown(report['table'], SURVEY_REGIONS, unit='instances')}"
