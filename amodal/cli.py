@@ -13,7 +13,7 @@ from importlib.metadata import PackageNotFoundError, version
 
 from manifests.errors import InputError
 
-COMMANDS = ["manifest", "show", "eval", "train", "predict"]
+COMMANDS = ["demo", "generate", "convert", "export", "manifest", "show", "train", "eval", "predict", "grasp"]
 
 log = logging.getLogger("amodal")
 

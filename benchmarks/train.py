@@ -13,6 +13,7 @@ measured with a smaller batch (``--paper-batch``); samples/s hardly depends on i
 from __future__ import annotations
 
 import argparse
+import os
 import sys
 import tempfile
 import time
@@ -61,7 +62,8 @@ def main() -> None:
     with tempfile.TemporaryDirectory() as tmp:
         manifest = write_synthetic(Path(tmp) / "data", images=args.images, height=480, width=640)
         print(f"torch {torch.__version__}, {torch.get_num_threads()} threads, "
-              f"{args.images} synthetic 640x480 scenes")
+              f"{args.images} synthetic 640x480 scenes, load average {os.getloadavg()[0]:.1f} "
+              "(other jobs on the machine slow every figure)")
         for name, preset in PRESETS.items():
             batch = args.paper_batch if name == "paper" else preset.batch_size
             loader = loader_rate(manifest, preset.size, batch)

@@ -1,0 +1,127 @@
+"""The main job end to end: generate foam scenes, train LAC-Net, evaluate, replay grasps, report.
+
+Output tree under ``out``::
+
+    data/train/       generated training scenes (manifest.json + shards)
+    data/heldout/     held-out scenes (another seed) for evaluation
+    data/grasp/       held-out single-object foam scenes of the paper's classes, for grasping
+    run/              the LAC-Net training run (checkpoint.pt, metrics.jsonl)
+    eval/<method>.json, grasp/<masks>.json    the reports of each stage
+    report.md, figures/*.png                  the summary for people
+
+Every stage keeps what an earlier, interrupted run of the same command finished (the generator
+and trainer resume, finished reports are reused), so running the command again goes on.
+"""
+from __future__ import annotations
+
+import json
+import logging
+from dataclasses import dataclass, replace
+from pathlib import Path
+
+from manifests import atomic
+
+log = logging.getLogger(__name__)
+
+
+@dataclass(frozen=True)
+class DemoPlan:
+    """Sizes of every stage; ``FULL`` fits about 15 minutes on 2 cores, ``QUICK`` about 2."""
+
+    train_scenes: int
+    heldout_scenes: int
+    views: int
+    width: int
+    height: int
+    objects: tuple[int, int]
+    foam_depth: tuple[float, float]
+    steps: int
+    size: int
+    batch_size: int
+    grasp_scenes: int
+    val_images: int
+
+
+FULL = DemoPlan(train_scenes=48, heldout_scenes=8, views=3, width=320, height=240, objects=(3, 8),
+                foam_depth=(0.01, 0.05), steps=600, size=128, batch_size=16, grasp_scenes=20,
+                val_images=24)
+QUICK = DemoPlan(train_scenes=3, heldout_scenes=2, views=1, width=160, height=120, objects=(2, 3),
+                 foam_depth=(0.01, 0.04), steps=4, size=64, batch_size=4, grasp_scenes=2, val_images=2)
+
+
+def generate(out: Path, plan: DemoPlan, *, seed: int, scenes: int, single: bool = False) -> Path:
+    """One generated dataset of the plan (resumes a killed run); returns its manifest."""
+    from datagen.pipeline import GenerateConfig, run
+    if (out / "manifest.json").exists():
+        return out / "manifest.json"
+    config = GenerateConfig(scenes=scenes, views=1 if single else plan.views, seed=seed,
+                            width=plan.width, height=plan.height,
+                            objects_per_scene=(1, 1) if single else plan.objects,
+                            foam_depth=plan.foam_depth, classes=["paper"], val_fraction=0.0)
+    return run(config, out, version=_version())
+
+
+def train(out: Path, manifest: Path, heldout: Path, plan: DemoPlan) -> Path:
+    """Train LAC-Net with the ``cpu-small`` preset (resized by the plan); returns the checkpoint."""
+    from lacnet.train import TrainConfig
+    from lacnet.train import train as run_training
+    checkpoint = out / "checkpoint.pt"
+    config = TrainConfig.from_preset("cpu-small", manifest=str(manifest), out=str(out), steps=plan.steps,
+                                     size=plan.size, batch_size=plan.batch_size,
+                                     val_images=plan.val_images)
+    config = replace(config, val_manifest=str(heldout), val_split=None,
+                     val_every=max(1, plan.steps // 3), checkpoint_every=max(1, plan.steps // 6))
+    done = _steps_done(out / "metrics.jsonl") >= plan.steps
+    if not done:
+        run_training(config, resume=checkpoint.exists())
+    return checkpoint
+
+
+def _steps_done(log_path: Path) -> int:
+    if not log_path.exists():
+        return 0
+    steps = [json.loads(line).get("step", 0) for line in log_path.read_text().splitlines() if line.strip()]
+    return max(steps, default=0)
+
+
+def cached(path: Path, compute) -> dict:
+    """The JSON report at ``path``, computed (and written atomically) when absent."""
+    if path.exists():
+        return json.loads(path.read_text())
+    report = compute()
+    atomic.write_json(path, report)
+    return report
+
+
+def _version() -> str:
+    from amodal.cli import package_version
+    return package_version()
+
+
+def run_demo(out: str | Path, *, quick: bool = False, seed: int = 0) -> Path:
+    """Run every stage into ``out``; returns the path of ``report.md``."""
+    from amodal.report import write_report
+    from lacnet.evaluate import EvalConfig, evaluate
+    from lacnet.grasp.replay import ReplayConfig, replay
+    out = Path(out)
+    plan = QUICK if quick else FULL
+    log.info("[1/5] generating foam scenes (%d train, %d held-out, %d single-object)",
+             plan.train_scenes, plan.heldout_scenes, plan.grasp_scenes)
+    train_m = generate(out / "data/train", plan, seed=seed, scenes=plan.train_scenes)
+    heldout_m = generate(out / "data/heldout", plan, seed=seed + 1, scenes=plan.heldout_scenes)
+    grasp_m = generate(out / "data/grasp", plan, seed=seed + 2, scenes=plan.grasp_scenes, single=True)
+    log.info("[2/5] training LAC-Net (cpu-small, %d steps at %dx%d)", plan.steps, plan.size, plan.size)
+    checkpoint = train(out / "run", train_m, heldout_m, plan)
+    log.info("[3/5] evaluating on the held-out scenes")
+    methods = {"visible": "visible", "convex-hull": "convex-hull", "lacnet": str(checkpoint)}
+    evals = {name: cached(out / f"eval/{name}.json",
+                          lambda m=method: evaluate(EvalConfig(manifest=str(heldout_m), method=m)))
+             for name, method in methods.items()}
+    log.info("[4/5] replaying grasps on single-object foam scenes")
+    grasps = {name: cached(out / f"grasp/{name}.json",
+                           lambda m=masks: replay(ReplayConfig(manifest=str(grasp_m), masks=m)))
+              for name, masks in {"visible": "visible", "lacnet": str(checkpoint),
+                                  "gt-amodal": "gt-amodal"}.items()}
+    log.info("[5/5] writing the report")
+    return write_report(out, plan=plan, quick=quick, heldout=heldout_m, checkpoint=checkpoint,
+                        evals=evals, grasps=grasps)

@@ -1,0 +1,154 @@
+"""``report.md`` of the demo: the evaluation and grasp tables, the paper's claims checked against
+them, and figures (sample overlays, the loss curve, the Good / Poor / Fail bars).
+
+Figures are drawn with matplotlib's Agg backend (no display) into ``figures/``.
+"""
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import numpy as np
+
+from manifests import atomic
+
+GRASP_NAMES = {"visible": "visible-mask centre", "lacnet": "LAC-Net amodal centre",
+               "gt-amodal": "ground-truth amodal centre"}
+EVAL_NAMES = {"visible": "visible (baseline)", "convex-hull": "convex hull (baseline)",
+              "lacnet": "LAC-Net (cpu-small)"}
+
+
+def _pct(value: float | None) -> str:
+    return "-" if value is None else f"{value:.1f}"
+
+
+def eval_table(evals: dict[str, dict]) -> str:
+    """One row per method: both protocols' headline numbers (percent)."""
+    lines = ["| method | mIoU full | mIoU occ | amodal overlap F | amodal boundary F | amodal F@.75 | "
+             "invisible overlap F |", "|---|---|---|---|---|---|---|"]
+    for name, r in evals.items():
+        inst, amodal, invisible = r["instance"], r["scene"]["amodal"], r["scene"]["invisible"]
+        lines.append(f"| {EVAL_NAMES.get(name, name)} | {_pct(inst['miou_full'])} | {_pct(inst['miou_occ'])} | "
+                     f"{_pct(amodal['overlap_f'])} | {_pct(amodal['boundary_f'])} | {_pct(amodal['f75'])} | "
+                     f"{_pct(invisible['overlap_f'])} |")
+    return "\n".join(lines) + "\n"
+
+
+def grasp_table(grasps: dict[str, dict]) -> str:
+    """One row per grasp-point source: Good / Poor / Fail totals."""
+    lines = ["| grasp points | Good | Poor | Fail | trials |", "|---|---|---|---|---|"]
+    for name, r in grasps.items():
+        t = r["table"]["total"]
+        lines.append(f"| {GRASP_NAMES.get(name, name)} | {t['Good']} | {t['Poor']} | {t['Fail']} | "
+                     f"{sum(t.values())} |")
+    return "\n".join(lines) + "\n"
+
+
+def claims(evals: dict[str, dict], grasps: dict[str, dict]) -> list[str]:
+    """The paper's claims at this scale, each with the numbers that decide it."""
+    lac, vis = evals["lacnet"]["instance"], evals["visible"]["instance"]
+    out = []
+    for key, label in (("miou_occ", "mIoU occ"), ("miou_full", "mIoU full")):
+        a, b = lac[key], vis[key]
+        holds = a is not None and b is not None and a > b
+        out.append(f"- LAC-Net beats the visible baseline on {label}: **{'holds' if holds else 'does not hold'}** "
+                   f"({_pct(a)} vs {_pct(b)})")
+    good = {k: r["table"]["total"]["Good"] for k, r in grasps.items()}
+    holds = good["lacnet"] > good["visible"]
+    out.append(f"- LAC-Net grasp points get more Good grasps than visible-mask points: "
+               f"**{'holds' if holds else 'does not hold'}** ({good['lacnet']} vs {good['visible']} Good; "
+               f"ground-truth amodal points {good['gt-amodal']})")
+    return out
+
+
+def loss_figure(metrics_log: Path, path: Path) -> None:
+    """Training loss (BCE amodal + visible) against step, with validation mIoU when logged."""
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    records = [json.loads(line) for line in metrics_log.read_text().splitlines() if line.strip()]
+    steps = [r["step"] for r in records if "loss" in r]
+    fig, ax = plt.subplots(figsize=(6, 3.2), dpi=110)
+    ax.plot(steps, [r["loss"] for r in records if "loss" in r], label="train loss", color="tab:blue")
+    ax.plot(steps, [r["loss_amodal"] for r in records if "loss" in r], label="amodal BCE",
+            color="tab:blue", alpha=0.4)
+    ax.set_xlabel("step")
+    ax.set_ylabel("loss")
+    val = [(r["step"], r["val"]) for r in records if "val" in r]
+    if val:
+        ax2 = ax.twinx()
+        ax2.plot([s for s, _ in val], [v["miou_occ"] or 0 for _, v in val], "o-", color="tab:red",
+                 label="held-out mIoU occ")
+        ax2.set_ylabel("mIoU occ (%)", color="tab:red")
+    ax.legend(loc="upper right", fontsize=8)
+    fig.tight_layout()
+    _save(fig, path)
+
+
+def grasp_figure(grasps: dict[str, dict], path: Path) -> None:
+    """Stacked Good / Poor / Fail bars per grasp-point source."""
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    fig, ax = plt.subplots(figsize=(5.5, 3.2), dpi=110)
+    names = list(grasps)
+    bottom = np.zeros(len(names))
+    for outcome, colour in (("Good", "tab:green"), ("Poor", "tab:orange"), ("Fail", "tab:red")):
+        counts = np.array([grasps[n]["table"]["total"][outcome] for n in names])
+        ax.bar([GRASP_NAMES.get(n, n).replace(" centre", "\ncentre") for n in names], counts,
+               bottom=bottom, color=colour, label=outcome)
+        bottom += counts
+    ax.set_ylabel("trials")
+    ax.legend(fontsize=8)
+    fig.tight_layout()
+    _save(fig, path)
+
+
+def _save(fig, path: Path) -> None:
+    import matplotlib.pyplot as plt
+    with atomic.atomic_path(path) as tmp:
+        fig.savefig(tmp, format="png")
+    plt.close(fig)
+
+
+def overlay_figure(heldout: Path, checkpoint: Path, path: Path, count: int = 3) -> None:
+    """Rows of RGB | visible | predicted amodal | GT amodal for the most occluded held-out images."""
+    import manifests
+    from lacnet.predict import load_predictor
+    from manifests.draw import overlay, titled, write_png
+    ds = manifests.load(heldout)
+    predictor = load_predictor(str(checkpoint))
+    samples = [ds[i] for i in range(len(ds))]
+    samples.sort(key=lambda s: -float(s.occluded_rate.mean()) if len(s) else 0.0)
+    rows = []
+    for s in samples[:count]:
+        ids = [str(k) for k in s.instance_ids]
+        pred = predictor(s, s.visible_masks)
+        rows.append(np.concatenate([titled(s.rgb, f"RGB {s.key}"),
+                                    titled(overlay(s.rgb, s.visible_masks, ids), "visible (input)"),
+                                    titled(overlay(s.rgb, pred, ids), "LAC-Net amodal"),
+                                    titled(overlay(s.rgb, s.amodal_masks, ids), "ground-truth amodal")], axis=1))
+    write_png(path, np.concatenate(rows, axis=0))
+
+
+def write_report(out: Path, *, plan, quick: bool, heldout: Path, checkpoint: Path, evals: dict[str, dict],
+                 grasps: dict[str, dict]) -> Path:
+    """Write ``report.md`` and its figures under ``out``; returns the report's path."""
+    from lacnet.evaluate import render_markdown as eval_markdown
+    from lacnet.grasp.replay import render_markdown as grasp_markdown
+    figures = out / "figures"
+    overlay_figure(heldout, checkpoint, figures / "samples.png")
+    loss_figure(checkpoint.parent / "metrics.jsonl", figures / "loss.png")
+    grasp_figure(grasps, figures / "grasps.png")
+    lines = [f"# amodal demo{' (--quick)' if quick else ''}", "",
+             f"Plan: {plan}", "",
+             "## Held-out evaluation (ground-truth visible masks)", "", eval_table(evals),
+             "## Grasp replay (single-object foam scenes)", "", grasp_table(grasps),
+             "## The paper's claims at this scale", "", *claims(evals, grasps), "",
+             "## Figures", "", "![samples](figures/samples.png)", "", "![loss](figures/loss.png)", "",
+             "![grasps](figures/grasps.png)", "", "## Full reports", ""]
+    lines += [eval_markdown(r) for r in evals.values()]
+    lines += [grasp_markdown(r) for r in grasps.values()]
+    path = out / "report.md"
+    atomic.write_bytes(path, "\n".join(lines).encode())
+    return path

@@ -1,0 +1,92 @@
+"""LAC-Net checkpoints: one ``torch.save`` file, written atomically, that rebuilds its model.
+
+Contents (a dict)::
+
+    format          "lacnet-checkpoint"
+    format_version  1
+    config          the full training config (``lacnet.train.TrainConfig`` as a dict); the model
+                    is rebuilt from its ``MODEL_FIELDS``
+    config_hash     sha256 of the config fields that change results (see ``config_hash``)
+    backbone_init   "random" or "sha256:<hex>" of the ImageNet state-dict file used at step 0
+    step            optimiser steps done
+    model           the model's state dict (CPU tensors)
+    train_state     optimiser, scheduler, grad scaler, RNG states (``rng_state``) and the open
+                    log window: what ``--resume`` needs to continue bit for bit
+"""
+from __future__ import annotations
+
+import hashlib
+import json
+import os
+import pickle
+import random
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import torch
+
+from manifests import atomic
+from manifests.errors import InputError
+
+CHECKPOINT_FORMAT = "lacnet-checkpoint"
+CHECKPOINT_VERSION = 1
+MODEL_FIELDS = ("modality", "fusion", "backbone", "size", "crop_box")
+# Fields that may differ between a run and its resumption without changing any result.
+NEUTRAL_FIELDS = ("out", "num_workers", "manifest", "val_manifest")
+
+
+def config_hash(config: dict) -> str:
+    """sha256 (hex) of ``config`` without ``NEUTRAL_FIELDS``, keys sorted."""
+    kept = {k: v for k, v in config.items() if k not in NEUTRAL_FIELDS}
+    return hashlib.sha256(json.dumps(kept, sort_keys=True).encode()).hexdigest()
+
+
+def save(path: str | os.PathLike, *, config: dict, step: int, model: dict, backbone_init: str,
+         train_state: dict) -> None:
+    """Write a checkpoint to ``path`` atomically (temporary name, then rename)."""
+    payload = {"format": CHECKPOINT_FORMAT, "format_version": CHECKPOINT_VERSION,
+               "config": config, "config_hash": config_hash(config), "backbone_init": backbone_init,
+               "step": step, "model": model, "train_state": train_state}
+    with atomic.atomic_path(path) as tmp:
+        torch.save(payload, tmp)
+
+
+def load(path: str | os.PathLike) -> dict[str, Any]:
+    """Read and check a checkpoint; InputError naming ``path`` when missing, corrupt or foreign."""
+    path = Path(path)
+    if not path.is_file():
+        raise InputError(f"{path}: no such checkpoint")
+    try:
+        payload = torch.load(path, map_location="cpu", weights_only=True)
+    except (OSError, RuntimeError, EOFError, ValueError, TypeError, pickle.UnpicklingError) as exc:
+        reason = (str(exc).splitlines() or [type(exc).__name__])[0]
+        raise InputError(f"{path}: not a readable checkpoint ({reason})") from None
+    if not isinstance(payload, dict) or payload.get("format") != CHECKPOINT_FORMAT:
+        raise InputError(f"{path}: not a LAC-Net checkpoint (format is not {CHECKPOINT_FORMAT!r})")
+    if payload.get("format_version") != CHECKPOINT_VERSION:
+        raise InputError(f"{path}: checkpoint format_version {payload.get('format_version')} "
+                         f"is not supported (this version reads {CHECKPOINT_VERSION})")
+    missing = [k for k in MODEL_FIELDS if k not in payload["config"]]
+    if missing:
+        raise InputError(f"{path}: checkpoint config lacks {', '.join(missing)}")
+    return payload
+
+
+def rng_state() -> dict:
+    """Every global RNG state, in a form ``torch.load(weights_only=True)`` accepts."""
+    np_state = np.random.get_state()
+    keys = torch.from_numpy(np_state[1].astype(np.int64))
+    return {"torch": torch.get_rng_state(), "numpy": [np_state[0], keys, *np_state[2:]],
+            "python": random.getstate(),
+            "cuda": torch.cuda.get_rng_state_all() if torch.cuda.is_available() else []}
+
+
+def set_rng_state(state: dict) -> None:
+    """Inverse of :func:`rng_state`."""
+    torch.set_rng_state(state["torch"])
+    name, keys, *rest = state["numpy"]
+    np.random.set_state((name, keys.numpy().astype(np.uint32), *rest))
+    random.setstate(state["python"])
+    if state["cuda"]:
+        torch.cuda.set_rng_state_all(state["cuda"])

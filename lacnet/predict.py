@@ -1,0 +1,148 @@
+"""Amodal masks for given visible masks with a trained LAC-Net, pasted back at full image size.
+
+``load_predictor(path)`` returns a callable ``(sample, visible) -> amodal``: ``sample`` a
+``manifests.Sample`` (its ``rgb`` (H,W,3) uint8 and ``depth`` (H,W) float32 metres are used),
+``visible`` (N,H,W) bool, one mask per instance to complete; the result is (N,H,W) bool, the
+amodal probability > 0.5 of each crop resized back onto its window. An instance whose visible
+mask is empty has nothing to complete and gets an empty amodal mask.
+
+``predict_files`` does the same for one frame given as image files (``amodal predict``).
+"""
+from __future__ import annotations
+
+import logging
+import os
+from pathlib import Path
+from typing import Callable
+
+import cv2
+import numpy as np
+import torch
+
+import manifests
+from manifests import atomic, draw
+from manifests.errors import InputError
+from manifests.sample import mask_boxes
+from lacnet import checkpoint
+from lacnet.data import (CROP_BOXES, crop_window, normalise_depth, normalise_rgb, paste_back,
+                         resize_mask)
+from lacnet.model import LACNet
+
+log = logging.getLogger(__name__)
+
+Predict = Callable[[manifests.Sample, np.ndarray], np.ndarray]
+
+
+class Predictor:
+    """Batched crop -> model -> paste-back for one image's instances (see the module docstring).
+
+    ``crop_box="amodal"`` crops about the sample's ground-truth amodal boxes (a published
+    protocol that leaks the answer); then ``visible`` row k must be instance k of ``sample``.
+    """
+
+    def __init__(self, model: LACNet, *, size: int, crop_box: str = "visible",
+                 device: str | torch.device = "cpu", batch_size: int = 16) -> None:
+        if crop_box not in CROP_BOXES:
+            raise InputError(f"crop box {crop_box!r}: expected one of {', '.join(CROP_BOXES)}")
+        self.model, self.size, self.crop_box = model, size, crop_box
+        self.device, self.batch_size = torch.device(device), batch_size
+
+    def boxes(self, sample: manifests.Sample, visible: np.ndarray) -> np.ndarray:
+        """(N, 4) crop boxes: of the given visible masks, or the sample's amodal boxes."""
+        if self.crop_box == "visible":
+            return mask_boxes(visible)
+        if len(sample.amodal_boxes) != len(visible):
+            raise InputError(f"image {sample.key}: {len(visible)} visible masks but "
+                             f"{len(sample.amodal_boxes)} instances to take amodal boxes from")
+        return sample.amodal_boxes
+
+    @torch.inference_mode()
+    def __call__(self, sample: manifests.Sample, visible: np.ndarray) -> np.ndarray:
+        visible = np.asarray(visible, dtype=bool)
+        if visible.ndim != 3 or visible.shape[1:] != (sample.height, sample.width):
+            raise InputError(f"image {sample.key}: visible masks have shape {visible.shape}, "
+                             f"expected (N, {sample.height}, {sample.width})")
+        out = np.zeros_like(visible)
+        todo = np.flatnonzero(visible.reshape(len(visible), -1).any(axis=1))
+        windows = [crop_window(box, sample.height, sample.width)
+                   for box in self.boxes(sample, visible)]
+        self.model.eval()
+        for start in range(0, len(todo), self.batch_size):
+            rows = todo[start:start + self.batch_size]
+            rgb = np.stack([normalise_rgb(sample.rgb, windows[k], self.size) for k in rows])
+            depth = np.stack([normalise_depth(sample.depth, windows[k], self.size) for k in rows])
+            fed = np.stack([resize_mask(visible[k], windows[k], self.size)[None] for k in rows])
+            logits = self.model(*(torch.from_numpy(a).to(self.device, torch.float32)
+                                  .contiguous(memory_format=torch.channels_last)
+                                  for a in (rgb, depth, fed.astype(np.float32))))["amodal"]
+            probs = torch.sigmoid(logits.float())[:, 0].cpu().numpy()
+            for k, prob in zip(rows, probs):
+                out[k] = paste_back(prob, windows[k], sample.height, sample.width)
+        return out
+
+
+def load_predictor(path: str | os.PathLike, *, crop_box: str = "visible",
+                   device: str = "cpu") -> Predict:
+    """A :class:`Predictor` for the checkpoint at ``path``; InputError naming it when unusable."""
+    payload = checkpoint.load(path)
+    config = payload["config"]
+    try:
+        model = LACNet(modality=config["modality"], fusion=config["fusion"],
+                       backbone=config["backbone"])
+        model.load_state_dict(payload["model"])
+    except (ValueError, RuntimeError) as exc:
+        raise InputError(f"{path}: checkpoint does not fit its model config "
+                         f"({str(exc).splitlines()[0]})") from None
+    model.to(device=device, memory_format=torch.channels_last)
+    log.debug("%s: %s/%s/%s at %d px, step %d", path, config["modality"], config["fusion"],
+              config["backbone"], config["size"], payload["step"])
+    return Predictor(model, size=int(config["size"]), crop_box=crop_box, device=device)
+
+
+def read_image(path: str | os.PathLike, *, what: str, flags: int) -> np.ndarray:
+    """An image file decoded by OpenCV; InputError naming ``path`` when missing or unreadable."""
+    data = np.fromfile(path, dtype=np.uint8) if os.path.isfile(path) else None
+    image = None if data is None else cv2.imdecode(data, flags)
+    if image is None:
+        raise InputError(f"{path}: cannot read the {what} image")
+    return image
+
+
+def predict_files(checkpoint_path: str, rgb_path: str, depth_path: str, visible_path: str,
+                  out: str, *, depth_scale: float = 1e-3,
+                  device: str = "cpu") -> tuple[Path, Path]:
+    """Complete one visible mask of one RGB-D frame; writes the amodal mask and an overlay.
+
+    ``rgb_path``: 8-bit colour image; ``depth_path``: 16-bit (or 8-bit) single-channel image,
+    metres = value * ``depth_scale``, 0 = invalid; ``visible_path``: mask, channel 0 > 0 inside.
+    Writes ``out`` (uint8 0/255 amodal mask) and ``<out stem>_overlay.png`` (RGB with the
+    visible part and the predicted hidden part tinted). Returns both paths.
+    """
+    rgb = read_image(rgb_path, what="RGB", flags=cv2.IMREAD_COLOR)[:, :, ::-1]
+    depth = read_image(depth_path, what="depth", flags=cv2.IMREAD_UNCHANGED)
+    mask = read_image(visible_path, what="visible-mask", flags=cv2.IMREAD_UNCHANGED)
+    if depth.ndim != 2:
+        raise InputError(f"{depth_path}: depth image has {depth.shape[2]} channels, expected 1")
+    visible = (mask if mask.ndim == 2 else mask[:, :, 0]) > 0
+    for path, image in ((depth_path, depth), (visible_path, visible)):
+        if image.shape[:2] != rgb.shape[:2]:
+            raise InputError(f"{path}: image is {image.shape[1]}x{image.shape[0]}, the RGB image "
+                             f"{rgb_path} is {rgb.shape[1]}x{rgb.shape[0]}")
+    if not visible.any():
+        raise InputError(f"{visible_path}: the visible mask has no pixels inside")
+    if not depth_scale > 0:
+        raise InputError(f"--depth-scale {depth_scale}: must be > 0")
+    sample = manifests.Sample(rgb=np.ascontiguousarray(rgb),
+                              depth=(depth.astype(np.float64) * depth_scale).astype(np.float32),
+                              visible_masks=visible[None], amodal_masks=visible[None])
+    predictor = load_predictor(checkpoint_path, device=device)
+    amodal = predictor(sample, visible[None])[0]
+    out_path = Path(out)
+    overlay_path = out_path.with_name(f"{out_path.stem}_overlay.png")
+    ok, png = cv2.imencode(".png", amodal.astype(np.uint8) * 255)
+    if not ok:
+        raise InputError(f"{out_path}: PNG encoding failed")
+    atomic.write_bytes(out_path, png.tobytes())
+    draw.write_png(overlay_path, draw.overlay(sample.rgb, np.stack([visible, amodal & ~visible]),
+                                              ["visible", "hidden"]))
+    return out_path, overlay_path

@@ -1,0 +1,108 @@
+"""Training: the loss falls, --resume is bit for bit, 2 DDP processes match 1, the CLI wiring."""
+from __future__ import annotations
+
+import json
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+import torch
+
+from amodal.cli import main
+from lacnet import checkpoint
+from lacnet.train import amp_settings, train, warmup_linear
+from lacnet_fixtures import one_thread, tiny_config, write_synthetic  # noqa: F401
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+@pytest.fixture(scope="module")
+def manifest(tmp_path_factory):
+    return write_synthetic(tmp_path_factory.mktemp("train"), images=8, val_images=2)
+
+
+def losses(run: Path) -> list[tuple[int, float]]:
+    records = [json.loads(line) for line in (run / "metrics.jsonl").read_text().splitlines()]
+    return [(r["step"], r["loss"]) for r in records if "loss" in r]
+
+
+def model_state(run: Path) -> dict[str, torch.Tensor]:
+    return checkpoint.load(run / "checkpoint.pt")["model"]
+
+
+def cli_train(manifest: Path, out: Path, *extra: str) -> int:
+    return main(["train", "--manifest", str(manifest), "--preset", "cpu-small", "--size", "32",
+                 "--batch-size", "4", "--steps", "6", "--warmup-steps", "2", "--log-every", "1",
+                 "--out", str(out), *extra])
+
+
+def test_a_few_steps_reduce_the_loss(manifest, tmp_path):
+    config = tiny_config(manifest, tmp_path / "run", steps=16, lr=2e-3, val_manifest=str(manifest),
+                         val_every=16)
+    train(config)
+    seq = [loss for _, loss in losses(tmp_path / "run")]
+    assert len(seq) == 16
+    assert sum(seq[-4:]) / 4 < 0.8 * sum(seq[:4]) / 4
+    records = (tmp_path / "run" / "metrics.jsonl").read_text().splitlines()
+    val = json.loads(records[-1])["val"]
+    assert val["instances"] > 0 and 0 <= val["miou_full"] <= 100
+    assert json.loads((tmp_path / "run" / "config.json").read_text())["size"] == 32
+
+
+def test_resume_continues_bit_for_bit(manifest, tmp_path):
+    assert cli_train(manifest, tmp_path / "whole", "--workers", "0") == 0
+    assert cli_train(manifest, tmp_path / "split", "--stop-after", "4") == 0
+    assert [s for s, _ in losses(tmp_path / "split")] == [1, 2, 3, 4]
+    assert checkpoint.load(tmp_path / "split" / "checkpoint.pt")["step"] == 4
+    assert cli_train(manifest, tmp_path / "split", "--resume", "--workers", "1") == 0
+    assert losses(tmp_path / "split") == losses(tmp_path / "whole")
+    whole, split = model_state(tmp_path / "whole"), model_state(tmp_path / "split")
+    assert all(torch.equal(whole[k], split[k]) for k in whole)
+
+
+def test_cli_refuses_reuse_changed_options_and_bad_batches(manifest, tmp_path, capsys):
+    run = tmp_path / "run"
+    assert cli_train(manifest, run, "--steps", "1") == 0
+    assert cli_train(manifest, run, "--steps", "1") == 2
+    assert "already has a checkpoint" in capsys.readouterr().err
+    assert cli_train(manifest, run, "--steps", "1", "--resume", "--lr", "0.1") == 2
+    assert "another config" in capsys.readouterr().err
+    assert cli_train(manifest, tmp_path / "b", "--micro-batch", "3") == 2
+    assert "micro-batch 3" in capsys.readouterr().err
+    assert cli_train(manifest, tmp_path / "c", "--resume") == 2
+    assert "no such checkpoint" in capsys.readouterr().err
+
+
+def test_two_ddp_processes_match_one_process_with_the_same_global_batch(manifest, tmp_path):
+    # Each DDP rank computes with 1 thread; so does the reference (Adam's first steps amplify
+    # the last-bit differences that another thread count gives).
+    threads = torch.get_num_threads()
+    torch.set_num_threads(1)
+    try:
+        train(tiny_config(manifest, tmp_path / "one", steps=3, micro_batch=2))
+    finally:
+        torch.set_num_threads(threads)
+    env = {**os.environ, "OMP_NUM_THREADS": "1", "PYTHONPATH": str(ROOT)}
+    cmd = [sys.executable, "-m", "torch.distributed.run", "--standalone", "--nproc-per-node", "2",
+           "-m", "amodal", "train", "--manifest", str(manifest), "--preset", "cpu-small",
+           "--size", "32", "--batch-size", "4", "--steps", "3", "--warmup-steps", "2",
+           "--log-every", "1", "--workers", "0", "--out", str(tmp_path / "two")]
+    done = subprocess.run(cmd, env=env, capture_output=True, text=True, timeout=300)
+    assert done.returncode == 0, done.stderr[-3000:]
+    one, two = losses(tmp_path / "one"), losses(tmp_path / "two")
+    assert [s for s, _ in one] == [s for s, _ in two] == [1, 2, 3]
+    for (_, a), (_, b) in zip(one, two):
+        assert a == pytest.approx(b, rel=1e-6)
+    a, b = model_state(tmp_path / "one"), model_state(tmp_path / "two")
+    # batch-norm running statistics follow rank 0's micro-batches under DDP: not compared
+    params = [k for k in a if "running" not in k and "num_batches" not in k]
+    for k in params:
+        torch.testing.assert_close(a[k], b[k])
+
+
+def test_schedule_warms_up_then_decays_linearly_and_amp_is_cuda_only():
+    factor = warmup_linear(2, 6)
+    assert [factor(s) for s in range(6)] == [0.5, 1.0, 1.0, 0.75, 0.5, 0.25]
+    assert amp_settings(torch.device("cpu"), True) == (None, False)
