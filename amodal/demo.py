@@ -42,8 +42,8 @@ class DemoPlan:
     val_images: int
 
 
-FULL = DemoPlan(train_scenes=48, heldout_scenes=8, views=3, width=320, height=240, objects=(3, 8),
-                foam_depth=(0.01, 0.05), steps=600, size=128, batch_size=16, grasp_scenes=20,
+FULL = DemoPlan(train_scenes=160, heldout_scenes=12, views=2, width=320, height=240, objects=(3, 8),
+                foam_depth=(0.01, 0.05), steps=600, size=128, batch_size=16, grasp_scenes=40,
                 val_images=24)
 QUICK = DemoPlan(train_scenes=3, heldout_scenes=2, views=1, width=160, height=120, objects=(2, 3),
                  foam_depth=(0.01, 0.04), steps=4, size=64, batch_size=4, grasp_scenes=2, val_images=2)

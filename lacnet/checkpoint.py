@@ -27,7 +27,7 @@ import numpy as np
 import torch
 
 from manifests import atomic
-from manifests.errors import InputError
+from manifests.errors import InputError, check_format
 
 CHECKPOINT_FORMAT = "lacnet-checkpoint"
 CHECKPOINT_VERSION = 1
@@ -62,11 +62,7 @@ def load(path: str | os.PathLike) -> dict[str, Any]:
     except (OSError, RuntimeError, EOFError, ValueError, TypeError, pickle.UnpicklingError) as exc:
         reason = (str(exc).splitlines() or [type(exc).__name__])[0]
         raise InputError(f"{path}: not a readable checkpoint ({reason})") from None
-    if not isinstance(payload, dict) or payload.get("format") != CHECKPOINT_FORMAT:
-        raise InputError(f"{path}: not a LAC-Net checkpoint (format is not {CHECKPOINT_FORMAT!r})")
-    if payload.get("format_version") != CHECKPOINT_VERSION:
-        raise InputError(f"{path}: checkpoint format_version {payload.get('format_version')} "
-                         f"is not supported (this version reads {CHECKPOINT_VERSION})")
+    check_format(payload, path, name=CHECKPOINT_FORMAT, version=CHECKPOINT_VERSION, what="a LAC-Net checkpoint")
     missing = [k for k in MODEL_FIELDS if k not in payload["config"]]
     if missing:
         raise InputError(f"{path}: checkpoint config lacks {', '.join(missing)}")

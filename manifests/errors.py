@@ -1,4 +1,7 @@
 """The one error type for bad input, so the CLI can turn it into a one-line message and exit 2."""
+from __future__ import annotations
+
+from pathlib import Path
 
 
 class InputError(ValueError):
@@ -6,3 +9,12 @@ class InputError(ValueError):
 
     The message names the path (or object) and the problem in one line.
     """
+
+
+def check_format(obj: object, path: str | Path, *, name: str, version: int, what: str) -> None:
+    """Raise InputError unless ``obj`` is a dict whose ``format`` is ``name`` and ``format_version`` is ``version``."""
+    if not isinstance(obj, dict) or obj.get("format") != name:
+        raise InputError(f"{path}: not {what} (format is not {name!r})")
+    if obj.get("format_version") != version:
+        raise InputError(f"{path}: format_version {obj.get('format_version')} is not supported "
+                         f"(this version reads {version})")

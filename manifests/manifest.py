@@ -24,7 +24,7 @@ from pathlib import Path
 import numpy as np
 
 from manifests import atomic
-from manifests.errors import InputError
+from manifests.errors import InputError, check_format
 from manifests.sample import Sample
 
 MANIFEST_FORMAT = "amodal-manifest"
@@ -135,11 +135,7 @@ def read_manifest(path: str | Path) -> dict:
         raise InputError(f"{path}: no such manifest") from None
     except (json.JSONDecodeError, UnicodeDecodeError) as exc:
         raise InputError(f"{path}: not valid JSON ({exc})") from None
-    if not isinstance(manifest, dict) or manifest.get("format") != MANIFEST_FORMAT:
-        raise InputError(f"{path}: not an amodal manifest (format is not {MANIFEST_FORMAT!r})")
-    if manifest.get("format_version") != FORMAT_VERSION:
-        raise InputError(f"{path}: format_version {manifest.get('format_version')} is not supported "
-                         f"(this version reads {FORMAT_VERSION})")
+    check_format(manifest, path, name=MANIFEST_FORMAT, version=FORMAT_VERSION, what="an amodal manifest")
     for key in ("name", "producer", "shards", "splits", "stats"):
         if key not in manifest:
             raise InputError(f"{path}: manifest lacks {key!r}")
