@@ -63,7 +63,7 @@ def generate(out: Path, plan: DemoPlan, *, seed: int, scenes: int, single: bool 
 
 def train(out: Path, manifest: Path, heldout: Path, plan: DemoPlan) -> Path:
     """Train LAC-Net with the ``cpu-small`` preset (resized by the plan); returns the checkpoint."""
-    from lacnet.train import TrainConfig
+    from lacnet.train import TrainConfig, read_log
     from lacnet.train import train as run_training
     checkpoint = out / "checkpoint.pt"
     config = TrainConfig.from_preset("cpu-small", manifest=str(manifest), out=str(out), steps=plan.steps,
@@ -71,17 +71,10 @@ def train(out: Path, manifest: Path, heldout: Path, plan: DemoPlan) -> Path:
                                      val_images=plan.val_images)
     config = replace(config, val_manifest=str(heldout), val_split=None,
                      val_every=max(1, plan.steps // 3), checkpoint_every=max(1, plan.steps // 6))
-    done = _steps_done(out / "metrics.jsonl") >= plan.steps
-    if not done:
+    steps_done = max((r["step"] for r in read_log(out / "metrics.jsonl", plan.steps)), default=0)
+    if steps_done < plan.steps:
         run_training(config, resume=checkpoint.exists())
     return checkpoint
-
-
-def _steps_done(log_path: Path) -> int:
-    if not log_path.exists():
-        return 0
-    steps = [json.loads(line).get("step", 0) for line in log_path.read_text().splitlines() if line.strip()]
-    return max(steps, default=0)
 
 
 def cached(path: Path, compute) -> dict:

@@ -61,11 +61,17 @@ def claims(evals: dict[str, dict], grasps: dict[str, dict]) -> list[str]:
     return out
 
 
-def loss_figure(metrics_log: Path, path: Path) -> None:
-    """Training loss (BCE amodal + visible) against step, with validation mIoU when logged."""
+def _pyplot():
+    """matplotlib.pyplot on the Agg backend (no display needed)."""
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
+    return plt
+
+
+def loss_figure(metrics_log: Path, path: Path) -> None:
+    """Training loss (BCE amodal + visible) against step, with validation mIoU when logged."""
+    plt = _pyplot()
     records = [json.loads(line) for line in metrics_log.read_text().splitlines() if line.strip()]
     steps = [r["step"] for r in records if "loss" in r]
     fig, ax = plt.subplots(figsize=(6, 3.2), dpi=110)
@@ -87,9 +93,7 @@ def loss_figure(metrics_log: Path, path: Path) -> None:
 
 def grasp_figure(grasps: dict[str, dict], path: Path) -> None:
     """Stacked Good / Poor / Fail bars per grasp-point source."""
-    import matplotlib
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    plt = _pyplot()
     fig, ax = plt.subplots(figsize=(5.5, 3.2), dpi=110)
     names = list(grasps)
     bottom = np.zeros(len(names))
@@ -105,10 +109,9 @@ def grasp_figure(grasps: dict[str, dict], path: Path) -> None:
 
 
 def _save(fig, path: Path) -> None:
-    import matplotlib.pyplot as plt
     with atomic.atomic_path(path) as tmp:
         fig.savefig(tmp, format="png")
-    plt.close(fig)
+    _pyplot().close(fig)
 
 
 def overlay_figure(heldout: Path, checkpoint: Path, path: Path, count: int = 3) -> None:

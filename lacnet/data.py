@@ -36,8 +36,8 @@ import manifests
 from manifests.errors import InputError
 from manifests.progress import progress
 from lacnet.augment import augment_visible
+from lacnet.crop_box import check_crop_box
 
-CROP_BOXES = ("visible", "amodal")
 IMAGENET_MEAN = np.array([0.485, 0.456, 0.406], dtype=np.float32)
 IMAGENET_STD = np.array([0.229, 0.224, 0.225], dtype=np.float32)
 DEPTH_NEAR, DEPTH_FAR = 0.25, 1.5
@@ -96,8 +96,7 @@ def paste_back(prob: np.ndarray, window: Window, height: int, width: int) -> np.
 
 def instance_boxes(sample: manifests.Sample, crop_box: str) -> np.ndarray:
     """(N, 4) boxes the crops are taken about: visible (default) or amodal ground truth."""
-    if crop_box not in CROP_BOXES:
-        raise InputError(f"crop box {crop_box!r}: expected one of {', '.join(CROP_BOXES)}")
+    check_crop_box(crop_box)
     return sample.visible_boxes if crop_box == "visible" else sample.amodal_boxes
 
 
@@ -114,8 +113,7 @@ class InstanceCrops(Dataset):
 
     def __init__(self, manifest: str | Path, split: str | None, size: int = 256,
                  crop_box: str = "visible", augment: bool = True, seed: int = 0) -> None:
-        if crop_box not in CROP_BOXES:
-            raise InputError(f"crop box {crop_box!r}: expected one of {', '.join(CROP_BOXES)}")
+        check_crop_box(crop_box)
         if size <= 0 or size % 16:
             raise InputError(f"crop size {size}: must be a positive multiple of 16")
         self.images = manifests.load(manifest, split)

@@ -36,6 +36,7 @@ import numpy as np
 import manifests
 from lacnet import mask_stack, metrics
 from lacnet.baselines import BASELINES, Predictor
+from lacnet.crop_box import check_crop_box
 from manifests import atomic
 from manifests.errors import InputError
 from manifests.manifest import bucket_index, bucket_names
@@ -45,7 +46,6 @@ from manifests.shard import sha256_file
 log = logging.getLogger(__name__)
 
 VISIBLE_GT = "gt"
-CROP_BOXES = ("visible", "amodal")
 SCENE_KEYS = ("overlap_p", "overlap_r", "overlap_f", "boundary_p", "boundary_r", "boundary_f",
               "f75", "miou")
 LOAD_ERRORS = (OSError, RuntimeError, ValueError, KeyError, EOFError, pickle.UnpicklingError)
@@ -225,8 +225,7 @@ def summarise(per_image: list[dict], rates: np.ndarray, categories: list[str]) -
 
 def evaluate(config: EvalConfig) -> dict:
     """Evaluate ``config.method`` on the manifest split; returns the report (module docstring)."""
-    if config.crop_box not in CROP_BOXES:
-        raise InputError(f"crop box {config.crop_box!r}: expected one of {', '.join(CROP_BOXES)}")
+    check_crop_box(config.crop_box)
     ds = manifests.load(config.manifest, split=config.split)
     predictor, method = load_method(config.method, crop_box=config.crop_box, device=config.device)
     visible_file = None if config.visible == VISIBLE_GT else VisibleFile(config.visible)

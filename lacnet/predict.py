@@ -24,7 +24,8 @@ from manifests import atomic, draw
 from manifests.errors import InputError
 from manifests.sample import mask_boxes
 from lacnet import checkpoint
-from lacnet.data import (CROP_BOXES, crop_window, normalise_depth, normalise_rgb, paste_back,
+from lacnet.crop_box import check_crop_box
+from lacnet.data import (crop_window, normalise_depth, normalise_rgb, paste_back,
                          resize_mask)
 from lacnet.model import LACNet
 
@@ -42,8 +43,7 @@ class Predictor:
 
     def __init__(self, model: LACNet, *, size: int, crop_box: str = "visible",
                  device: str | torch.device = "cpu", batch_size: int = 16) -> None:
-        if crop_box not in CROP_BOXES:
-            raise InputError(f"crop box {crop_box!r}: expected one of {', '.join(CROP_BOXES)}")
+        check_crop_box(crop_box)
         self.model, self.size, self.crop_box = model, size, crop_box
         self.device, self.batch_size = torch.device(device), batch_size
 

@@ -14,6 +14,7 @@ import argparse
 
 from amodal.cli import package_version
 from lacnet.baselines import BASELINES
+from lacnet.crop_box import CROP_BOXES
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
@@ -31,7 +32,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument("--visible", default="gt", metavar="gt|FILE",
                    help="visible masks fed to the method: 'gt' (ground truth, default) or a "
                         "detector's .npz file (format above)")
-    p.add_argument("--crop-box", choices=("visible", "amodal"), default="visible",
+    p.add_argument("--crop-box", choices=CROP_BOXES, default="visible",
                    help="box the checkpoint crops each instance by: the visible mask's (default, "
                         "as the paper) or the ground-truth amodal box (the public code's leak); "
                         "recorded in the report")

@@ -3,6 +3,8 @@ from __future__ import annotations
 
 import argparse
 
+from lacnet.crop_box import CROP_BOXES
+
 
 def register(sub: argparse._SubParsersAction) -> None:
     """Add ``train``."""
@@ -30,7 +32,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     parser.add_argument("--backbone-weights", default=None,
                         help="torchvision ImageNet state-dict file for the backbones "
                              "(default: random init; nothing is downloaded)")
-    parser.add_argument("--crop-box", default="visible", choices=["visible", "amodal"],
+    parser.add_argument("--crop-box", default="visible", choices=CROP_BOXES,
                         help="box the x2 crop is taken about: the visible mask's (default) or the "
                              "ground-truth amodal box (leaks the answer; published protocols only)")
     parser.add_argument("--size", type=int, default=None, help="crop side in pixels (default: preset)")
