@@ -10,7 +10,8 @@ Source (``OSD-0.2-depth/``, see ``docs/SOURCES.md``)::
 
 Per image: key ``<name>`` (``learn6``); split ``train`` for ``learn*``, ``test`` for ``test*``;
 instance ids = label values v, visible mask = (label map == v), amodal = the amodal PNG;
-occluded flag = the occlusion file exists (occluded rates are derived from the masks); depth =
+occluded flag = the occlusion file exists (occluded rates are derived from the masks), occlusion
+mask = the occlusion file's pixels (empty for an instance without one); depth =
 mm x 1e-3 metres, stored losslessly as uint16; K from ``--intrinsics`` or None.
 
 An amodal file whose v is absent from the label map but not above its largest label is an
@@ -119,6 +120,9 @@ def convert_image(config: OsdConfig, task: dict) -> Sample:
             raise InputError(f"{path}: names instance {v}, absent from the label map {label_path} "
                              f"(labels 1..{top})")
         amodal[k] = read_mask(path, shape)
+    occlusion = np.zeros_like(amodal)
+    for v in task["occlusion"]:
+        occlusion[list(values).index(v)] = read_mask(root / "occlusion_annotation" / f"{name}_{v}.png", shape)
     visible = labels[None] == np.asarray(values, dtype=labels.dtype)[:, None, None]
     visible_areas = pixels[values]
     empty = [v for v, area in zip(values, visible_areas) if area == 0]
@@ -129,4 +133,4 @@ def convert_image(config: OsdConfig, task: dict) -> Sample:
     return Sample(rgb=rgb, depth=counts_to_depth(counts, DEPTH_SCALE), depth_scale=DEPTH_SCALE,
                   visible_masks=visible, amodal_masks=amodal, K=config.K(), instance_ids=values,
                   occluded=[v in task["occlusion"] for v in values], visible_areas=visible_areas,
-                  meta=meta, key=name)
+                  meta=meta, key=name, occlusion_masks=occlusion)

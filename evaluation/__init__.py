@@ -6,13 +6,14 @@ baselines and the ground truth as predictors, and the runner and its report.
     report["instance"]["miou_full"], report["instance"]["miou_occ"]
 
 A predictor is any ``(sample, visible_masks (N, H, W) bool) -> amodal_masks (N, H, W) bool``
-(:mod:`evaluation.predictor`).
+(:mod:`evaluation.predictor`); the visible masks it is fed come from a visible source
+(:mod:`evaluation.detections`): the ground truth, a detections file or a segmenter.
 """
 from evaluation.baselines import BASELINES, GROUND_TRUTH
 from evaluation.predictor import Predictor
 from evaluation.report import render_markdown
 from evaluation.runner import evaluate
-from evaluation.visible import VISIBLE_GT, VisibleFile, write_visible_file
+from evaluation.detections import VISIBLE_GT, Detections, DetectionsFile, write_detections
 
-__all__ = ["BASELINES", "GROUND_TRUTH", "Predictor", "VISIBLE_GT", "VisibleFile", "evaluate",
-           "render_markdown", "write_visible_file"]
+__all__ = ["BASELINES", "GROUND_TRUTH", "Detections", "DetectionsFile", "Predictor", "VISIBLE_GT", "evaluate",
+           "render_markdown", "write_detections"]

@@ -17,12 +17,18 @@ def _table(header: list[str], rows: list[list[str]]) -> list[str]:
            ["| " + " | ".join(row) + " |" for row in rows]
 
 
+def _detections(counts: dict) -> str:
+    """The detection counts in words."""
+    return (f"{counts['detected']} fed, {counts['matched']} matched to instances, {counts['missed']} "
+            f"instances missed, {counts['false']} false detections")
+
+
 def render_markdown(report: dict) -> str:
     """The report as markdown tables (scores in percent, as published)."""
     st = report["settings"]
     lines = [f"## {st['method']} on {st['dataset']} (split {st['split'] or 'all'}): "
              f"{st['images']} images, {st['instances']} instances", "",
-             f"visible masks: {st['visible']} ({st['instances_without_visible']} instances without one); "
+             f"visible masks: {st['visible']} ({_detections(report['detections'])}); "
              f"crop box: {st['crop_box'] or '-'}; checkpoint sha256: {st['checkpoint_sha256'] or '-'}", ""]
     inst_header = ["", "instances", "occluded", "mIoU full", "mIoU occ"]
 

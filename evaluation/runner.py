@@ -1,14 +1,20 @@
 """Evaluate a predictor on a manifest split with both published protocols (docs/METRICS.md).
 
-The predictor (:mod:`evaluation.predictor`) is called once per image with the visible mask of
-each ground-truth instance (row k = instance k), from the ground truth or from a detector's file
-(:mod:`evaluation.visible`), and returns their amodal masks.
+The predictor (:mod:`evaluation.predictor`) is called once per image with the visible masks of a
+visible source (:mod:`evaluation.detections`): the ground truth's (row k = instance k), a
+detections file's or a segmenter's, and returns their amodal masks. Detections are matched to the
+ground-truth instances (Hungarian on visible IoU): a missed instance scores IoU 0 in the
+per-instance protocol, a false detection counts against precision in the per-image one.
 
 Report (a JSON-ready dict; every score in percent, ``null`` where nothing was there to average):
 
 - ``settings``: manifest (path, sha256, dataset name), split, method name, what the predictor
   records of itself (checkpoint and its sha256, crop box, device; ``null`` for a baseline),
-  visible source (and the file's sha256), image/instance counts;
+  visible source (and the file's sha256, or what the segmenter records of itself), image/instance
+  counts, ``invisible_gt`` (the ground-truth hidden parts: the source's own occlusion masks where
+  it has them, as OSD-amodal, else amodal minus visible) and ``invisible_from`` (how predicted
+  hidden parts are made); ``detections``: detected masks, matched, missed instances, false
+  detections;
 - ``instance``: mIoU full / occ over all instances (C2F-Seg / LAC-Net); ``by_occlusion``: the
   same per ground-truth occluded-rate bucket (0-25, 25-50, 50-75, 75-100 %); ``by_class``: per
   category name;
@@ -32,13 +38,17 @@ import numpy as np
 import manifests
 from evaluation import mask_stack, metrics
 from evaluation.predictor import Predictor, predict_masks, predictor_name, predictor_record
-from evaluation.visible import VISIBLE_GT, VisibleFile
+from evaluation.detections import (VISIBLE_GT, DetectionsFile, VisibleSource, aligned, detected_sample,
+                                   ground_truth, match)
 from manifests.manifest import bucket_index, bucket_names
 from manifests.progress import progress
 from manifests.shard import sha256_file
 
 log = logging.getLogger(__name__)
 
+OWN_OCCLUSION = "the source's occlusion masks"
+DERIVED_OCCLUSION = "amodal minus visible"
+INVISIBLE_FROM = "amodal minus the fed visible mask"  # no method here predicts a visible mask of its own
 SCENE_KEYS = ("overlap_p", "overlap_r", "overlap_f", "boundary_p", "boundary_r", "boundary_f",
               "f75", "miou")
 
@@ -50,8 +60,11 @@ def scene_scores(pred: mask_stack.Stack, gt: mask_stack.Stack) -> tuple[dict, li
     return {**scores, "miou": metrics.scene_miou(pred, gt, assignment)}, assignment
 
 
-def score_image(sample: manifests.Sample, visible_in: np.ndarray, amodal: np.ndarray) -> dict:
-    """Every metric of one image: per-instance IoUs and the scene-protocol scores.
+def score_image(sample: manifests.Sample, visible_in: np.ndarray, amodal: np.ndarray,
+                matched: np.ndarray) -> dict:
+    """Every metric of one image: per-instance IoUs and the scene-protocol scores of the K fed
+    visible masks and their K predicted amodal masks, ``matched`` giving each one's ground-truth
+    row (-1: a false detection).
 
     The scene protocol leaves out empty masks (no instance) on both sides.
     """
@@ -60,17 +73,25 @@ def score_image(sample: manifests.Sample, visible_in: np.ndarray, amodal: np.nda
     pred = mask_stack.Stack(f"{where}: predicted amodal masks", amodal, gt.shape)
     fed = mask_stack.Stack(f"{where}: visible input", visible_in, gt.shape)
     gt_visible = mask_stack.Stack(f"{where}: ground-truth visible masks", sample.visible_masks, gt.shape)
-    instance = metrics.instance_miou(pred, gt, fed.masks)
+    rows = aligned(matched, len(gt))
+    hit = rows >= 0
+    pred_rows, fed_rows = (np.zeros(gt.masks.shape, dtype=bool) for _ in range(2))
+    pred_rows[hit], fed_rows[hit] = pred.masks[rows[hit]], fed.masks[rows[hit]]
+    instance = metrics.instance_miou(pred_rows, gt, fed_rows)
     keep_p, keep_g = pred.areas > 0, gt.areas > 0
     pred, gt, gt_cls = pred.take(keep_p), gt.take(keep_g), sample.occluded[keep_g]
     amodal_scores, assignment = scene_scores(pred, gt)
     pred_occ, pred_cls = metrics.predicted_occlusion(pred, fed.take(keep_p))
-    gt_occ = mask_stack.Stack(f"{where}: ground-truth occluded parts",
-                              gt.masks & ~gt_visible.masks[keep_g], bounds=gt.extents)
-    return {"instance": instance, "amodal": amodal_scores,
+    hidden = gt.masks & ~gt_visible.masks[keep_g] if sample.occlusion_masks is None \
+        else sample.occlusion_masks[keep_g]
+    gt_occ = mask_stack.Stack(f"{where}: ground-truth occluded parts", hidden,
+                              bounds=None if sample.occlusion_masks is not None else gt.extents)
+    counts = {"detected": len(fed), "matched": int(hit.sum()), "missed": int((~hit).sum()),
+              "false": int((matched < 0).sum())}
+    return {"instance": instance, "amodal": amodal_scores, "source_occlusion": sample.occlusion_masks is not None,
             "invisible": metrics.invisible_prf(pred_occ, pred_cls, gt_occ, gt_cls, assignment),
-            "visible": scene_scores(fed, gt_visible)[0],
-            "occlusion": metrics.occlusion_counts(pred_cls, gt_cls, assignment)}
+            "visible": scene_scores(fed.take(fed.areas > 0), gt_visible.take(gt_visible.areas > 0))[0],
+            "occlusion": metrics.occlusion_counts(pred_cls, gt_cls, assignment), "detections": counts}
 
 
 def percent(value: float) -> float | None:
@@ -96,15 +117,15 @@ def instance_rows(sample: manifests.Sample, instance: dict) -> list[dict]:
 
 
 def run_images(ds: manifests.Dataset, predictor: Predictor,
-               visible_file: VisibleFile | None) -> Iterator[tuple[manifests.Sample, dict, int]]:
-    """Yield (sample, its scores, number of instances without a visible mask) for each image."""
+               source: VisibleSource) -> Iterator[tuple[manifests.Sample, dict]]:
+    """Yield (sample, its scores) for each image: the source's detections matched to the
+    ground truth, fed to the predictor."""
     for index in progress(range(len(ds)), total=len(ds), desc="eval", unit="img"):
         sample = ds[index]
-        if visible_file is None:
-            visible_in, missing = sample.visible_masks, 0
-        else:
-            visible_in, missing = visible_file.masks_for(sample)
-        yield sample, score_image(sample, visible_in, predict_masks(predictor, sample, visible_in)), missing
+        detections = source(sample)
+        matched = match(detections, sample)
+        amodal = predict_masks(predictor, detected_sample(sample, detections, matched), detections.masks)
+        yield sample, score_image(sample, detections.masks, amodal, matched)
 
 
 def pooled(per_image: list[dict], key: str, dtype: type) -> np.ndarray:
@@ -137,33 +158,56 @@ def summarise(per_image: list[dict], rates: np.ndarray, categories: list[str]) -
             "scene": scene}
 
 
+def invisible_gt(per_image: list[dict]) -> str:
+    """Which ground-truth hidden parts the invisible scores used: the source's own annotated
+    occlusion masks (OSD-amodal), amodal minus visible, or a mix of both over the images."""
+    own = {s["source_occlusion"] for s in per_image}
+    return {frozenset({True}): OWN_OCCLUSION, frozenset({False}): DERIVED_OCCLUSION}.get(frozenset(own), "mixed" if own else DERIVED_OCCLUSION)
+
+
+def open_source(visible: str | Path | VisibleSource) -> tuple[VisibleSource, str, DetectionsFile | None]:
+    """The visible source ``visible`` names ("gt", a detections file, or a source itself), its
+    name for the report, and the file to close afterwards (None when not opened here)."""
+    if isinstance(visible, DetectionsFile):
+        return visible, str(visible.path), visible
+    if callable(visible):
+        return visible, getattr(visible, "__name__", type(visible).__name__), None
+    if str(visible) == VISIBLE_GT:
+        return ground_truth, VISIBLE_GT, None
+    file = DetectionsFile(visible)
+    return file, str(visible), file
+
+
 def evaluate(dataset: manifests.Dataset | str | Path, predictor: Predictor, *,
-             visible: str | Path = VISIBLE_GT, split: str | None = None,
-             name: str | None = None) -> dict:
+             visible: str | Path | VisibleSource = VISIBLE_GT, split: str | None = None,
+             name: str | None = None, visible_name: str | None = None) -> dict:
     """Evaluate ``predictor`` on ``dataset`` (a Dataset, or a manifest path read at ``split``),
-    fed the ground-truth visible masks (``visible="gt"``) or a visible-mask file's; returns the
-    report (module docstring), naming the method ``name`` (default: the predictor's own name)."""
-    visible_file = None if str(visible) == VISIBLE_GT else VisibleFile(visible)
-    per_image, rates, categories, missing, rows = [], [np.zeros(0)], [], 0, []
+    fed the visible masks of ``visible``: ``"gt"`` (the ground truth's), a detections file, or a
+    visible source (:mod:`evaluation.detections`, reported as ``visible_name``); returns the report
+    (module docstring), naming the method ``name`` (default: the predictor's own name)."""
+    source, source_name, opened_file = open_source(visible)
+    per_image, rates, categories, rows = [], [np.zeros(0)], [], []
     try:
         with manifests.opened(dataset, split) as ds:
-            for sample, scores, lacking in run_images(ds, predictor, visible_file):
+            for sample, scores in run_images(ds, predictor, source):
                 per_image.append(scores)
                 rows.extend(instance_rows(sample, scores["instance"]))
                 rates.append(sample.occluded_rate)
                 categories.extend(sample.categories)
-                missing += lacking
     finally:
-        if visible_file is not None:
-            visible_file.close()
+        if opened_file is not None:
+            opened_file.close()
+    detections = {k: sum(s["detections"][k] for s in per_image) for k in ("detected", "matched", "missed", "false")}
     settings = {
         "manifest": str(ds.path), "manifest_sha256": sha256_file(ds.path),
         "dataset": ds.manifest.get("name"), "split": ds.split, "method": name or predictor_name(predictor),
         "checkpoint": None, "checkpoint_sha256": None, "crop_box": None, "device": None,
-        **predictor_record(predictor), "visible": str(visible),
-        "visible_sha256": None if visible_file is None else sha256_file(visible_file.path),
-        "instances_without_visible": missing, "images": len(per_image), "instances": len(categories),
+        **predictor_record(predictor), "visible": visible_name or source_name,
+        "visible_sha256": None if opened_file is None else sha256_file(opened_file.path),
+        "visible_source": predictor_record(source), "invisible_gt": invisible_gt(per_image),
+        "invisible_from": INVISIBLE_FROM,
+        "images": len(per_image), "instances": len(categories),
     }
     log.info("evaluated %d images, %d instances", len(per_image), len(categories))
-    return {"settings": settings, **summarise(per_image, np.concatenate(rates), categories),
-            "per_instance": rows}
+    return {"settings": settings, "detections": detections,
+            **summarise(per_image, np.concatenate(rates), categories), "per_instance": rows}

@@ -17,7 +17,7 @@ import numpy as np
 import manifests
 from evaluation.predictor import Predictor, predict_masks, predictor_name, predictor_record
 from evaluation.runner import evaluate
-from evaluation.visible import VISIBLE_GT
+from evaluation.detections import VISIBLE_GT, VisibleSource
 from manifests.errors import InputError
 
 PRODUCER_TOOL = "amodal eval --save-predictions"
@@ -59,11 +59,12 @@ def saving_predictions(predictor: Predictor, out_dir: str | Path, dataset: manif
 
 
 def evaluate_saving(dataset: manifests.Dataset | str | Path, predictor: Predictor, out_dir: str | Path, *,
-                    visible: str | Path = VISIBLE_GT, split: str | None = None, name: str | None = None) -> dict:
+                    visible: str | Path | VisibleSource = VISIBLE_GT, split: str | None = None, name: str | None = None,
+                    visible_name: str | None = None) -> dict:
     """:func:`evaluation.evaluate` that also writes the predictions into ``out_dir`` (module
     docstring) and records that folder as the report's ``settings["predictions"]``."""
     name = name or predictor_name(predictor)
     with manifests.opened(dataset, split) as ds, saving_predictions(predictor, out_dir, ds, name) as saver:
-        report = evaluate(ds, saver, visible=visible, name=name)
+        report = evaluate(ds, saver, visible=visible, name=name, visible_name=visible_name)
     report["settings"]["predictions"] = str(out_dir)
     return report

@@ -15,6 +15,9 @@ Arrays (H, W = image height, width; N = number of instances):
 - ``visible_areas``, ``amodal_areas``  (N,) int64 pixel counts
 - ``occluded_rate``  (N,) float64, |amodal & ~visible| / |amodal| (0 for an empty amodal mask)
 - ``occluded``       (N,) bool, ``occluded_rate >= 0.05`` unless the source says otherwise
+- ``occlusion_masks`` (N, H, W) bool, the source's own annotation of each instance's hidden part
+  (empty for an instance annotated as not occluded), or None when the source has none (then the
+  hidden part is ``amodal & ~visible``; hand-drawn masks need not agree with that)
 
 Boxes, areas, rates and the occluded flag are derived from the masks unless given: converters
 pass the source's own values so that they are kept exactly as published (areas are always the
@@ -98,6 +101,7 @@ class Sample:
     key: str | None = None
     visible_areas: np.ndarray | None = None
     amodal_areas: np.ndarray | None = None
+    occlusion_masks: np.ndarray | None = None
 
     def __post_init__(self) -> None:
         self.rgb = np.asarray(self.rgb)
@@ -113,6 +117,10 @@ class Sample:
         n = len(self.amodal_masks)
         if len(self.visible_masks) != n:
             raise InputError(f"Sample: {len(self.visible_masks)} visible masks but {n} amodal masks")
+        if self.occlusion_masks is not None:
+            self.occlusion_masks = self._masks("occlusion_masks", self.occlusion_masks, h, w)
+            if len(self.occlusion_masks) != n:
+                raise InputError(f"Sample: {len(self.occlusion_masks)} occlusion masks but {n} amodal masks")
         if self.K is not None:
             self.K = np.asarray(self.K, dtype=np.float64)
             if self.K.shape != (3, 3):

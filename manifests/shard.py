@@ -12,6 +12,8 @@ Layout (every per-image array is one HDF5 chunk, so reading image i decodes noth
         visible_rle           bytes (N,), cropped COCO RLE per instance (see manifests.codecs);
                               present INSTEAD of visible_labels when visible masks overlap
         amodal_rle            bytes (N,), cropped COCO RLE per instance (see manifests.codecs)
+        occlusion_rle         bytes (N,), cropped COCO RLE of the source's own hidden-part masks,
+        occlusion_crop        int32 (N, 4) their crops; both only when the source annotates them
         category              str (N,), class name per instance
         instances             compound (N,): id int64, visible_bbox f8[4], amodal_bbox f8[4],
                               visible_area int64, amodal_area int64, occluded_rate f8, occluded bool,
@@ -100,6 +102,10 @@ def write_sample(images: h5py.Group, sample: Sample, key: str | None = None) -> 
         g.create_dataset("visible_rle", data=counts, dtype=BYTES)
     counts, table["amodal_crop"] = codecs.encode_rle(sample.amodal_masks)
     g.create_dataset("amodal_rle", data=counts, dtype=BYTES)
+    if sample.occlusion_masks is not None:
+        counts, crops = codecs.encode_rle(sample.occlusion_masks)
+        g.create_dataset("occlusion_rle", data=counts, dtype=BYTES)
+        g.create_dataset("occlusion_crop", data=crops.astype(np.int32))
     g.create_dataset("category", data=sample.categories, dtype=TEXT)
     table["id"] = sample.instance_ids
     table["visible_bbox"] = sample.visible_boxes
@@ -155,13 +161,15 @@ def read_sample(g: h5py.Group) -> Sample:
     else:
         visible = codecs.decode_rle(list(g["visible_rle"][()]), table["visible_crop"], h, w)
     amodal = codecs.decode_rle(list(g["amodal_rle"][()]), table["amodal_crop"], h, w)
+    occlusion = codecs.decode_rle(list(g["occlusion_rle"][()]), _array(g, "occlusion_crop"), h, w) \
+        if "occlusion_rle" in names else None
     return Sample(
         rgb=rgb, depth=depth, visible_masks=visible, amodal_masks=amodal,
         K=np.asarray(attrs["K"]) if "K" in attrs else None, instance_ids=ids,
         meta=json.loads(attrs["meta"]), categories=[c.decode() for c in g["category"][()]],
         occluded_rate=table["occluded_rate"], occluded=table["occluded"], visible_boxes=vis_boxes,
         amodal_boxes=table["amodal_bbox"], visible_areas=table["visible_area"],
-        amodal_areas=table["amodal_area"], key=str(attrs["key"]))
+        amodal_areas=table["amodal_area"], key=str(attrs["key"]), occlusion_masks=occlusion)
 
 
 def read_instances(g: h5py.Group) -> np.ndarray:

@@ -35,6 +35,39 @@ def test_occluded_flag_is_the_occlusion_file(osd):
     assert any(not f for s in samples(out).values() for f in s.occluded)  # unoccluded ones have no file
 
 
+def test_occlusion_masks_are_the_occlusion_files_pixels(osd):
+    root, truth, out = osd
+    for key, s in samples(out).items():
+        assert s.occlusion_masks is not None
+        for k, v in enumerate(s.instance_ids):
+            path = root / "occlusion_annotation" / f"{key}_{v}.png"
+            expected = truth[key].amodal[k] & ~truth[key].visible[k] if path.exists() else False
+            assert (s.occlusion_masks[k] == expected).all(), (key, v)
+
+
+def test_evaluation_scores_the_hand_drawn_occlusion_masks(tmp_path):
+    """OSD's occlusion masks need not be amodal minus visible: the invisible ground truth is theirs."""
+    from converters.images import read_mask
+    from evaluation import BASELINES, evaluate
+    root = tmp_path / "OSD"
+    write_osd(root, names=("test3",))
+    assert run_cli("convert", "osd-amodal", root, "--out", tmp_path / "derived") == 0
+    first = max(sorted((root / "occlusion_annotation").glob("test3_*.png")),
+                key=lambda path: read_mask(path, (48, 64)).sum())
+    drawn = read_mask(first, (48, 64))
+    rows = np.flatnonzero(drawn.any(axis=1))
+    drawn[rows[: max(1, len(rows) // 2)]] = False     # the annotator drew only part of the hidden area
+    from PIL import Image
+    Image.fromarray(drawn.astype(np.uint8) * 255).save(first)
+    assert run_cli("convert", "osd-amodal", root, "--out", tmp_path / "drawn") == 0
+    same = evaluate(tmp_path / "derived", BASELINES["gt-amodal"])
+    changed = evaluate(tmp_path / "drawn", BASELINES["gt-amodal"])
+    assert same["settings"]["invisible_gt"] == changed["settings"]["invisible_gt"] == "the source's occlusion masks"
+    assert changed["scene"]["invisible"]["overlap_p"] < same["scene"]["invisible"]["overlap_p"]
+    assert changed["scene"]["amodal"] == same["scene"]["amodal"]
+    assert changed["instance"] == same["instance"]   # the per-instance protocol uses the fed visible mask
+
+
 def test_empty_visible_mask_is_kept_and_flagged(osd):
     _, truth, out = osd
     s = samples(out)["test62"]

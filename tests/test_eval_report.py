@@ -8,7 +8,8 @@ import pytest
 
 from eval_fixtures import hand_sample, make_sample, random_sample, rect, stack, write_manifest
 from amodal.predictors import resolve
-from evaluation import BASELINES, baselines, evaluate, render_markdown, write_visible_file
+from evaluation import BASELINES, Detections, baselines, evaluate, render_markdown, write_detections
+from evaluation.detections import ground_truth
 from evaluation.runner import run_images
 import manifests
 from manifests.errors import InputError
@@ -141,10 +142,11 @@ def test_convex_hull_completes_a_concave_visible_part(tmp_path):
 def test_visible_file_feeds_the_method(tmp_path, hand_manifest):
     s = hand_sample()
     path = tmp_path / "det.npz"
-    write_visible_file(path, {"hand": (s.visible_masks[1:], s.instance_ids[1:])})  # B only
-    report = evaluate(str(hand_manifest), BASELINES["visible"], visible=str(path))
+    write_detections(path, {"hand": Detections(s.visible_masks[1:], ["can"], np.ones(1), s.instance_ids[1:])})
+    report = evaluate(str(hand_manifest), BASELINES["visible"], visible=str(path))  # B only
     st = report["settings"]
-    assert st["instances_without_visible"] == 1 and st["visible"] == str(path)
+    assert report["detections"] == {"detected": 1, "matched": 1, "missed": 1, "false": 0}
+    assert st["visible"] == str(path)
     assert len(st["visible_sha256"]) == 64
     assert report["instance"]["miou_full"] == pytest.approx(50.0)   # A was fed nothing
     assert report["instance"]["occluded_instances"] == 1
@@ -162,7 +164,10 @@ def test_visible_file_feeds_the_method(tmp_path, hand_manifest):
     ({"hand/masks": np.zeros((2, 20, 20), bool), "hand/instance_ids": [10, 10]},
      r"are not 2 unique ids"),
     ({"other/masks": np.zeros((0, 20, 20), bool), "other/instance_ids": np.zeros(0, int)},
-     r"image 'hand': no arrays 'hand/masks'"),
+     r"image 'hand': no array 'hand/masks'"),
+    ({"hand/masks": np.zeros((1, 20, 20), bool)}, r"neither 'hand/instance_ids' nor 'hand/scores'"),
+    ({"hand/masks": np.zeros((2, 20, 20), bool), "hand/scores": np.ones(3)},
+     r"scores has shape \(3,\), expected \(2,\)"),
 ])
 def test_bad_visible_file(tmp_path, hand_manifest, arrays, message):
     path = tmp_path / "bad.npz"
@@ -193,7 +198,7 @@ def test_bad_inputs_name_what_and_where(tmp_path, hand_manifest):
 def test_method_output_of_the_wrong_shape_is_rejected(hand_manifest):
     ds = manifests.load(hand_manifest)
     with pytest.raises(InputError, match=r"image 'hand': the predictor <lambda> returned masks of shape \(1, 20, 20\)"):
-        list(run_images(ds, lambda sample, vis: vis[:1], None))
+        list(run_images(ds, lambda sample, vis: vis[:1], ground_truth))
 
 
 class RecordedHull:

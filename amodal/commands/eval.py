@@ -3,16 +3,21 @@
 Prints the report as markdown tables and writes it as JSON with ``--out``; the report records
 everything that changes a number (split, method, checkpoint sha256, visible source, crop box).
 
-Visible-mask file (``--visible FILE``): an ``.npz`` written with ``numpy.savez_compressed``
-holding, for every image key of the split, ``<key>/masks`` (K, H, W) bool or uint8 (non-zero =
-inside) and ``<key>/instance_ids`` (K,) int, the manifest instance id each mask was matched to
-(``evaluation.write_visible_file`` writes one). Instances without a mask get an empty one.
+Visible masks (``--visible``): the ground truth's, a trained segmenter's or SAM's run on each
+image, or a detections file (an ``.npz`` written with ``numpy.savez_compressed`` holding, for
+every image key of the split, ``<key>/masks`` (K, H, W) bool or uint8 (non-zero = inside) and
+either ``<key>/instance_ids`` (K,) int, the manifest instance id each mask was matched to, or
+``<key>/scores`` and ``<key>/categories`` of a segmenter; ``evaluation.write_detections`` writes
+one). Detections without instance ids are matched to the ground truth by the Hungarian algorithm
+on visible-mask IoU: a missed instance scores IoU 0, a false detection lowers the per-image
+precision; the report's ``visible`` row is the quality of the fed visible masks themselves.
 """
 from __future__ import annotations
 
 import argparse
 
 from amodal.cli import package_version
+from amodal.visible_sources import SPEC_HELP
 from evaluation.baselines import BASELINES, GROUND_TRUTH
 from lacnet.crop_box import CROP_BOXES
 
@@ -29,9 +34,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
                    help=f"a LAC-Net checkpoint file, or a baseline: {', '.join(BASELINES)} "
                         "(visible: amodal = visible mask; convex-hull: its convex hull; "
                         f"{GROUND_TRUTH}: the ground truth, every score 100)")
-    p.add_argument("--visible", default="gt", metavar="gt|FILE",
-                   help="visible masks fed to the method: 'gt' (ground truth, default) or a "
-                        "detector's .npz file (format above)")
+    p.add_argument("--visible", default="gt", metavar="SPEC", help=SPEC_HELP)
     p.add_argument("--crop-box", choices=CROP_BOXES, default="visible",
                    help="box the checkpoint crops each instance by: the visible mask's (default, "
                         "as the paper) or the ground-truth amodal box (the public code's leak); "
@@ -52,16 +55,19 @@ def register(subparsers: argparse._SubParsersAction) -> None:
 def run(args: argparse.Namespace) -> int:
     """Evaluate, print the markdown tables, write the JSON report if asked."""
     from amodal.predictors import resolve
+    from amodal.visible_sources import resolve_visible
     from evaluation import evaluate, render_markdown
     from evaluation.saved import evaluate_saving
     from manifests import atomic
 
     predictor = resolve(args.method, crop_box=args.crop_box, device=args.device)
+    visible = resolve_visible(args.visible, device=args.device)
     if args.save_predictions:
-        report = evaluate_saving(args.manifest, predictor, args.save_predictions, visible=args.visible,
-                                 split=args.split, name=args.method)
+        report = evaluate_saving(args.manifest, predictor, args.save_predictions, visible=visible,
+                                 split=args.split, name=args.method, visible_name=args.visible)
     else:
-        report = evaluate(args.manifest, predictor, visible=args.visible, split=args.split, name=args.method)
+        report = evaluate(args.manifest, predictor, visible=visible, split=args.split, name=args.method,
+                          visible_name=args.visible)
         report["settings"]["predictions"] = None
     report["settings"]["toolkit_version"] = package_version()
     if args.out:
