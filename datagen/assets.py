@@ -30,6 +30,9 @@ MESH_VERSION = "v2"
 PYBULLET_CLASSES = {"duck": ["duck_vhacd.urdf"], "teddy": ["teddy_vhacd.urdf"],
                     "pybullet_mug": ["objects/mug.urdf"],
                     "blob": [f"random_urdfs/{i:03d}/{i:03d}.urdf" for i in range(1000)]}
+UNSEEN_SHARE = 0.25  # share of each class's meshes held out as unseen instances
+ALL, SEEN, UNSEEN, MIXED = "all", "seen", "unseen", "mixed"
+POOLS = (ALL, SEEN, UNSEEN, MIXED)  # MIXED: each object drawn from seen or unseen at random
 GROUPS = {"paper": list(shapes.CLASSES), "pybullet": list(PYBULLET_CLASSES)}
 
 
@@ -118,15 +121,29 @@ class Library:
                     out.append(item)
         return out
 
-    def sample(self, category: str, rng: np.random.Generator) -> Asset:
-        """A random asset of ``category``."""
+    def options(self, category: str) -> list[str]:
+        """The mesh ids of ``category``, in the fixed order random draws index."""
         if category in shapes.BUILDERS:
-            return self.resolve(f"parametric/{category}/{int(rng.integers(VARIANTS)):03d}")
+            return [f"parametric/{category}/{v:03d}" for v in range(VARIANTS)]
         if category in PYBULLET_CLASSES:
-            options = PYBULLET_CLASSES[category]
-            return self.resolve(f"pybullet_data/{options[int(rng.integers(len(options)))]}")
-        options = self.user[category]
-        return self.resolve(f"user/{options[int(rng.integers(len(options)))]}")
+            return [f"pybullet_data/{rest}" for rest in PYBULLET_CLASSES[category]]
+        return [f"user/{rest}" for rest in self.user[category]]
+
+    def pool_of(self, category: str, mesh_id: str) -> str:
+        """``unseen`` for the last quarter of a class's meshes (at least one, when it has two or
+        more), ``seen`` for the rest: a split of object instances that training and held-out
+        scenes can keep apart."""
+        options = self.options(category)
+        held = max(1, int(len(options) * UNSEEN_SHARE)) if len(options) > 1 else 0
+        return UNSEEN if options.index(mesh_id) >= len(options) - held else SEEN
+
+    def sample(self, category: str, rng: np.random.Generator, pool: str = ALL) -> Asset:
+        """A random asset of ``category`` from instance ``pool`` (``all``, ``seen``, ``unseen``;
+        a class with a single mesh has no unseen instance and gives its one mesh)."""
+        options = self.options(category)
+        if pool != ALL:
+            options = [m for m in options if self.pool_of(category, m) == pool] or options
+        return self.resolve(options[int(rng.integers(len(options)))])
 
     def resolve(self, mesh_id: str) -> Asset:
         """The asset named ``mesh_id``, generating a parametric mesh's file if it is missing."""

@@ -3,8 +3,9 @@
 Each aspect draws from its own child of the scene's ``SeedSequence`` (support, objects, foam,
 views), so changing how one aspect is sampled never changes the others. Objects get a random
 class, asset, scale (per axis for parametric meshes, uniform for pybullet_data models, none for
-user models, which keep their real size), colour (parametric meshes and blobs), orientation
-and a spot over the drop area; :func:`datagen.physics.drop` stacks and drops them.
+user models, which keep their real size), colour (parametric meshes and blobs; its basic colour
+name is recorded with it, :mod:`datagen.object_colours`), orientation and a spot over the drop
+area; :func:`datagen.physics.drop` stacks and drops them.
 """
 from __future__ import annotations
 
@@ -13,8 +14,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from datagen.assets import Library
+from datagen.assets import ALL, MIXED, SEEN, UNSEEN, Library
 from datagen.cameras import ViewRange, sample_camera
+from datagen.colour_names import colour_name
 from datagen.scene import FOAM_PLACEMENT, REFERENCE_IRRADIANCE, Foam, Light, Scene, SceneObject, Setup
 from datagen.textures import random_texture
 
@@ -28,7 +30,8 @@ MIN_FOAM_DEPTH = 0.001
 @dataclass
 class SceneRanges:
     """What a scene may be: set-up, object count, classes, foam depth (m) and buried share
-    (None = heaped foam), image size, views, and how its foam is placed (``Foam.placement``)."""
+    (None = heaped foam), image size, views, how its foam is placed (``Foam.placement``) and
+    which object instances it draws from (``all``, ``seen``, ``unseen`` or ``mixed``)."""
 
     setup: str = "mixed"
     objects: tuple[int, int] = (3, 15)
@@ -40,6 +43,7 @@ class SceneRanges:
     views: int = 5
     sharp_probability: float = 0.3
     foam_placement: int = FOAM_PLACEMENT
+    instances: str = ALL  # object-instance pool (datagen.assets.POOLS)
 
 
 def _color(rng: np.random.Generator) -> list[float]:
@@ -70,7 +74,8 @@ def _objects(rng: np.random.Generator, ranges: SceneRanges, library: Library, se
     out = []
     for _ in range(int(rng.integers(ranges.objects[0], ranges.objects[1] + 1))):
         category = ranges.classes[int(rng.integers(len(ranges.classes)))]
-        asset = library.sample(category, rng)
+        pool = (SEEN, UNSEEN)[int(rng.integers(2))] if ranges.instances == MIXED else ranges.instances
+        asset = library.sample(category, rng, pool)
         if asset.source == "parametric":
             scale = list(rng.uniform(0.85, 1.15) * rng.uniform(0.9, 1.1, 3))
         elif asset.source == "pybullet_data":
@@ -78,8 +83,10 @@ def _objects(rng: np.random.Generator, ranges: SceneRanges, library: Library, se
         else:
             scale = [1.0] * 3
         q = rng.normal(size=4)
+        color = _color(rng) if asset.recolor else None
         out.append(SceneObject(mesh_id=asset.mesh_id, category=category, scale=[float(s) for s in scale],
-                               color=_color(rng) if asset.recolor else None,
+                               color=color, color_name=None if color is None else colour_name(color),
+                               instance_pool=None if pool == ALL else library.pool_of(category, asset.mesh_id),
                                position=[float(rng.uniform(x0, x1)), float(rng.uniform(y0, y1)), setup.floor],
                                orientation=list(q / np.linalg.norm(q)), mass=float(rng.uniform(0.1, 0.4))))
     return out

@@ -19,9 +19,9 @@ id = object index + 1, the same in every view of a scene); the others stay in pr
   in physical terms; 1 recorded the PyBullet renderer's light coefficients)
 - ``scene_index``, ``scene_seed``, ``view``: which scene and which of its views
 - ``scene``: :meth:`datagen.scene.Scene.to_dict` (support, objects with ``mesh_id``, ``scale``,
-  ``color``, ``position``, ``orientation``; foam parameters with its ``seed``, its
-  ``placement`` (1: procedural, 2: then settled; absent = 1) and the checksum of the placed
-  spheres; all cameras and lights)
+  ``color``, ``color_name`` (:mod:`datagen.object_colours`), ``position``, ``orientation``;
+  foam parameters with its ``seed``, its ``placement`` (1: procedural, 2: then settled; absent
+  = 1) and the checksum of the placed spheres; all cameras and lights)
 - ``camera``: this view's camera (``K``, ``width``, ``height``, ``world_from_camera``,
   ``near``, ``far``), ``light``: this view's light
 - ``instance_objects``: scene object index of each instance; ``objects_in_view``: indices of
@@ -40,13 +40,14 @@ from typing import Callable, Iterator
 import numpy as np
 import pybullet as pb
 
-from datagen.assets import Library
+from datagen.assets import ALL, POOLS, Library
 from datagen.builder import World, add_foam, build_world
 from datagen.compose import MIN_FOAM_DEPTH, SceneRanges, compose
 from datagen.foam import place_foam, pour_foam
 from datagen.masks import amodal_masks
 from datagen.d435 import d435
 from datagen.noise import realsense
+from datagen.object_colours import name_own_colours
 from datagen.physics import drop
 from datagen.quiet_pybullet import import_pybullet_quietly
 from datagen.render.pybullet_render import PyBulletRenderer
@@ -79,6 +80,7 @@ class GenerateConfig:
     foam_cover: tuple[float, float] | None = None
     foam_settle: bool = True
     classes: list[str] = field(default_factory=list)
+    instances: str = ALL  # object-instance pool: all, seen, unseen or mixed (datagen.assets)
     seed: int = 0
     width: int = 640
     height: int = 480
@@ -110,6 +112,7 @@ class GenerateConfig:
                   (0 <= self.val_fraction <= 1, "val_fraction", "need 0..1"),
                   (self.shard_scenes >= 1, "shard_scenes", "need >= 1"),
                   (self.renderer in ("pybullet", "blender"), "renderer", "use pybullet or blender"),
+                  (self.instances in POOLS, "instances", f"use one of {', '.join(POOLS)}"),
                   (self.samples >= 1, "samples", "need >= 1")]
         if self.foam_cover is not None:
             lo, hi = self.foam_cover
@@ -134,7 +137,7 @@ class GenerateConfig:
                            classes=tuple(library.expand(self.classes)), foam_depth=tuple(self.foam_depth),
                            foam_cover=None if self.foam_cover is None else tuple(self.foam_cover),
                            width=self.width, height=self.height, views=self.views,
-                           foam_placement=SETTLED if self.foam_settle else 1)
+                           foam_placement=SETTLED if self.foam_settle else 1, instances=self.instances)
 
 
 def scene_seed(seed: int, index: int) -> int:
@@ -211,6 +214,7 @@ def scene_samples(config: GenerateConfig, task: dict, timer: Timer | None = None
         world = make_world(scene, client, library, timer, naive=config.naive,
                            naive_foam_limit=config.naive_foam_limit)
         silhouettes = PyBulletRenderer(world)
+        name_own_colours(scene, silhouettes)
         renderer = make_renderer(config, scene, library, silhouettes)
         noise_rng = np.random.default_rng([task["seed"], 3])
         out = []

@@ -36,7 +36,9 @@ def pose_matrix(position, quaternion) -> np.ndarray:
 
 @dataclass
 class SceneObject:
-    """One object: asset id, class, per-axis mesh scale, colour (None = the asset's own), pose."""
+    """One object: asset id, class, per-axis mesh scale, colour (None = the asset's own), pose,
+    and ``color_name``, the basic colour term of what it looks like (:mod:`datagen.object_colours`;
+    None in provenance made before it was recorded)."""
 
     mesh_id: str
     category: str
@@ -45,6 +47,8 @@ class SceneObject:
     position: list[float]
     orientation: list[float]
     mass: float = 0.2
+    color_name: str | None = None
+    instance_pool: str | None = None  # "seen" / "unseen" when drawn from a pool, None: from every mesh
 
 
 @dataclass

@@ -39,7 +39,8 @@ def render_markdown(report: dict) -> str:
     lines += ["Per instance (C2F-Seg / LAC-Net protocol):", ""]
     lines += _table(inst_header, [inst_row("all", report["instance"])]
                     + [inst_row(f"occluded {k} %", v) for k, v in report["by_occlusion"].items()]
-                    + [inst_row(f"class {k}", v) for k, v in report["by_class"].items()])
+                    + [inst_row(f"class {k}", v) for k, v in report["by_class"].items()]
+                    + [inst_row(f"{k} instances", v) for k, v in (report.get("by_pool") or {}).items()])
     scene = report["scene"]
     lines += ["", "Per image (UOAIS-Net protocol, mean over images):", ""]
     lines += _table(["masks", "OV P", "OV R", "OV F", "BO P", "BO R", "BO F", "F@.75", "mIoU"],

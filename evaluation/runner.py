@@ -17,13 +17,14 @@ Report (a JSON-ready dict; every score in percent, ``null`` where nothing was th
   detections;
 - ``instance``: mIoU full / occ over all instances (C2F-Seg / LAC-Net); ``by_occlusion``: the
   same per ground-truth occluded-rate bucket (0-25, 25-50, 50-75, 75-100 %); ``by_class``: per
-  category name;
+  category name; ``by_pool``: per object-instance pool, ``seen`` and ``unseen`` (instances the
+  generator drew from meshes held out of training scenes), only where both occur, else null;
 - ``scene``: mean over images of the UOAIS-Net scene metrics (overlap / boundary P, R, F, F@.75,
   mIoU) for ``amodal`` masks, ``invisible`` masks and the ``visible`` input itself, and
   ``occlusion``: the dataset-level occlusion classification (P, R, F, ACC);
 - ``per_instance``: one row per instance, by image then instance id (image ``key``,
   ``instance_id``, ``category``, ``occluded_rate`` as a fraction, ``iou_full`` and ``iou_occ`` in
-  percent, ``iou_occ`` ``null`` when no part of the instance is hidden), for tools that show
+  percent, ``iou_occ`` ``null`` when no part of the instance is hidden, ``pool``), for tools that show
   single instances (``amodal browse``).
 """
 from __future__ import annotations
@@ -106,13 +107,23 @@ def instance_summary(iou_full: np.ndarray, iou_occ: np.ndarray, has_occ: np.ndar
             "miou_occ": percent(iou_occ[has_occ].mean()) if has_occ.any() else None}
 
 
+def instance_pools(sample: manifests.Sample) -> list[str | None]:
+    """Each instance's object-instance pool (``seen`` / ``unseen``) as its generator recorded it
+    (``instance_pool`` of the scene object), None where it is not recorded."""
+    objects = sample.meta.get("scene", {}).get("objects", [])
+    index = sample.meta.get("instance_objects", [])
+    return [objects[int(index[k])].get("instance_pool") if k < len(index) and int(index[k]) < len(objects)
+            else None for k in range(len(sample))]
+
+
 def instance_rows(sample: manifests.Sample, instance: dict) -> list[dict]:
     """The ``per_instance`` rows of one image from its :func:`metrics.instance_miou` arrays, by
     instance id (so the order the instances are stored in changes nothing)."""
     rows = [{"key": sample.key, "instance_id": int(i), "category": c, "occluded_rate": float(r),
-             "iou_full": percent(full), "iou_occ": percent(occ) if has else None}
-            for i, c, r, full, occ, has in zip(sample.instance_ids, sample.categories, sample.occluded_rate,
-                                               instance["iou_full"], instance["iou_occ"], instance["has_occ"])]
+             "iou_full": percent(full), "iou_occ": percent(occ) if has else None, "pool": pool}
+            for i, c, r, full, occ, has, pool in zip(sample.instance_ids, sample.categories, sample.occluded_rate,
+                                                     instance["iou_full"], instance["iou_occ"], instance["has_occ"],
+                                                     instance_pools(sample))]
     return sorted(rows, key=lambda row: row["instance_id"])
 
 
@@ -140,8 +151,9 @@ def breakdown(groups: np.ndarray, names: list[str], iou_full: np.ndarray, iou_oc
                                    has_occ[groups == name]) for name in names}
 
 
-def summarise(per_image: list[dict], rates: np.ndarray, categories: list[str]) -> dict:
-    """Dataset-level report sections from the per-image scores, instance rates and categories."""
+def summarise(per_image: list[dict], rates: np.ndarray, categories: list[str], pools: list[str | None]) -> dict:
+    """Dataset-level report sections from the per-image scores, instance rates, categories and
+    object-instance pools (``by_pool`` only where seen and unseen instances both occur)."""
     ious = pooled(per_image, "iou_full", float), pooled(per_image, "iou_occ", float), \
         pooled(per_image, "has_occ", bool)
     buckets = np.asarray(bucket_names())[bucket_index(rates)]
@@ -155,6 +167,8 @@ def summarise(per_image: list[dict], rates: np.ndarray, categories: list[str]) -
     return {"instance": instance_summary(*ious),
             "by_occlusion": breakdown(buckets, bucket_names(), *ious),
             "by_class": breakdown(np.asarray(categories, dtype=object), sorted(set(categories)), *ious),
+            "by_pool": breakdown(np.asarray(pools, dtype=object), ["seen", "unseen"], *ious)
+            if {"seen", "unseen"} <= set(pools) else None,
             "scene": scene}
 
 
@@ -186,7 +200,7 @@ def evaluate(dataset: manifests.Dataset | str | Path, predictor: Predictor, *,
     visible source (:mod:`evaluation.detections`, reported as ``visible_name``); returns the report
     (module docstring), naming the method ``name`` (default: the predictor's own name)."""
     source, source_name, opened_file = open_source(visible)
-    per_image, rates, categories, rows = [], [np.zeros(0)], [], []
+    per_image, rates, categories, rows, pools = [], [np.zeros(0)], [], [], []
     try:
         with manifests.opened(dataset, split) as ds:
             for sample, scores in run_images(ds, predictor, source):
@@ -194,6 +208,7 @@ def evaluate(dataset: manifests.Dataset | str | Path, predictor: Predictor, *,
                 rows.extend(instance_rows(sample, scores["instance"]))
                 rates.append(sample.occluded_rate)
                 categories.extend(sample.categories)
+                pools.extend(instance_pools(sample))
     finally:
         if opened_file is not None:
             opened_file.close()
@@ -210,4 +225,4 @@ def evaluate(dataset: manifests.Dataset | str | Path, predictor: Predictor, *,
     }
     log.info("evaluated %d images, %d instances", len(per_image), len(categories))
     return {"settings": settings, "detections": detections,
-            **summarise(per_image, np.concatenate(rates), categories), "per_instance": rows}
+            **summarise(per_image, np.concatenate(rates), categories, pools), "per_instance": rows}

@@ -12,12 +12,37 @@ record then has ``foam``, its figures); ``off`` leaves the foam out of the physi
 passes through it). Outcome (docs/METRICS.md, grasp outcome):
 ``Good`` = held with the gripper centre in Region A of the object's ground-truth full mask,
 ``Poor`` = held with it in Region B, ``Fail`` = not held, with the reason (unreachable, no grasp
-point, missed, dropped). The gripper centre is taken at finger closure, in the object's frame,
-and put back on the object as it lay in the image (so pushing the object while closing does not
-move the score), then projected into the image; its region is the third of the object's length
-it is level with (``Regions.band``: the centre of a held object is inside it, but may project a
-pixel or two off a thin object's mask). ``aimed_region`` is where the grasp point itself lies
-(``outside`` when off the full mask).
+point, missed, dropped; not detected, target not found, target ambiguous: below). The gripper
+centre is taken at finger closure, in the object's frame, and put back on the object as it lay
+in the image (so pushing the object while closing does not move the score), then projected into
+the image; its region is the third of the object's length it is level with (``Regions.band``:
+the centre of a held object is inside it, but may project a pixel or two off a thin object's
+mask). ``aimed_region`` is where the grasp point itself lies (``outside`` when off the full
+mask).
+
+Visible masks: the predictor is fed the masks of a visible source (``visible``:
+:mod:`evaluation.detections`; the ground truth's by default) once per image; a trial is still a
+ground-truth instance, grasped at the point of the amodal mask of the detection matched to it
+(:func:`grasp.point_survey.completed`; recorded as ``detection`` unless the source is the
+ground truth); an instance no detection is matched to is a ``Fail``, ``not detected``, without
+simulation.
+
+Targets (``ReplayConfig.target``: a text such as ``"blue bowl"``, or ``"each"``; trials chosen
+by :mod:`grasp.trials`): the trial's object is the ground-truth instance the text names; the
+text is looked up among the source's detections (:func:`grasp.targets.select`), the selected
+detection's amodal mask gives the grasp point, and no match or several are a ``Fail``
+(``target not found``, ``target ambiguous``); a targeted trial records the ``target``, the
+selected ``detection``, every detection that ``matches`` and the instance the selected one is
+matched to (``detection_instance_id``). One more outcome counts then: ``Wrong object``,
+the hand held another object and not the target (Good and Poor need the target held). Any
+trial in which another object ends up held records it (``lifted_object``, ``lifted_category``).
+
+    import grasp
+    from evaluation.detections import DetectionsFile
+    report = grasp.replay("data/multi/manifest.json", my_predictor,
+                          grasp.ReplayConfig(scene="multi", target="each"),
+                          visible=DetectionsFile("detections.npz"))
+    report["table"]["total"]            # {"Good": ..., "Poor": ..., "Fail": ..., "Wrong object": ...}
 """
 from __future__ import annotations
 
@@ -33,29 +58,34 @@ import manifests
 from datagen.assets import Library
 from datagen.pipeline import rebuild_world
 from datagen.scene import pose_matrix
-from evaluation.predictor import Predictor, predict_masks, predictor_name, predictor_record
+from evaluation.detections import VisibleSource, ground_truth
+from evaluation.predictor import Predictor, predictor_name, predictor_record
 from grasp.foam_contact import FOAM_PHYSICS, FoamContactConfig, LocalFoam
 from grasp.kinova import ArmConfig, KinovaArm
+from grasp.point_survey import NOT_DETECTED, Completed, completed, source_settings, visible_words
 from grasp.points import GraspPointError, project, top_grasp
 from grasp.regions import REGION_A, split_regions
-from grasp.table import OUTCOMES, count_by_class, markdown
+from grasp.table import OUTCOMES, TARGET_OUTCOMES, WRONG_OBJECT, count_by_class, markdown
+from grasp.targets import SELECTED, Target, detection_names, select
 from grasp.trial import GraspConfig, run_trial
+from grasp.trials import SCENES, Trial, has_provenance, select_target_trials, select_trials
 from grasp.video import Recorder
 from manifests.errors import ConfigError, InputError
 from manifests.progress import progress
 
-SCENES = ("single", "multi", "any")
-GENERATOR = "amodal generate"
+__all__ = ["SCENES", "ReplayConfig", "has_provenance", "render_markdown", "replay", "replay_trial", "select_trials"]
 
 
 @dataclass
 class ReplayConfig:
-    """Everything besides the data and the masks' predictor that changes a replay's numbers."""
+    """Everything besides the data, the masks' predictor and the visible source that changes a
+    replay's numbers."""
 
     trials: int | None = None
     scene: str = "single"
     min_occluded: float = 0.0
     method: str = "centroid"
+    target: str | None = None  # a target text ("blue bowl") or "each"; None: every instance, no target
     cache_dir: str | None = None
     objects_dir: str | None = None  # the --objects folder of user meshes (default: the generator's)
     foam_visuals: bool = False  # draw the foam too (for videos)
@@ -65,45 +95,24 @@ class ReplayConfig:
     arm: ArmConfig = field(default_factory=ArmConfig)
 
 
-def has_provenance(sample: manifests.Sample) -> bool:
-    """Whether the sample's scene can be rebuilt (it was made by ``amodal generate``)."""
-    meta = sample.meta
-    return meta.get("generator") == GENERATOR and all(k in meta for k in ("scene", "camera", "instance_objects"))
-
-
-def select_trials(ds: manifests.Dataset, scene: str, limit: int | None,
-                  min_occluded: float = 0.0) -> list[tuple[int, int]]:
-    """(image index, instance index) of the trials, in manifest order: every instance at least
-    ``min_occluded`` hidden (its occluded rate) of every image whose scene has one object
-    (``single``), several (``multi``) or any number."""
-    if scene not in SCENES:
-        raise ConfigError("scene", scene, f"expected one of {', '.join(SCENES)}")
-    out = []
-    for i in range(len(ds)):
-        sample = ds[i]
-        if not has_provenance(sample):
-            raise InputError(f"{ds.path}: image {sample.key!r} has no scene provenance (it was not made by "
-                             f"'{GENERATOR}'); replay needs it, 'amodal grasp points' does not")
-        objects = len(sample.meta["scene"]["objects"])
-        if scene == "any" or (objects == 1) == (scene == "single"):
-            out += [(i, k) for k in range(len(sample)) if sample.occluded_rate[k] >= min_occluded]
-        if limit is not None and len(out) >= limit:
-            return out[:limit]
-    return out
+def trial_record(sample: manifests.Sample, k: int, reason: str = "") -> dict:
+    """The record of a trial of instance ``k`` of ``sample`` before it runs: a Fail for ``reason``."""
+    return {"key": sample.key, "instance_id": int(sample.instance_ids[k]), "category": sample.categories[k],
+            "occluded_rate": float(sample.occluded_rate[k]), "outcome": "Fail", "reason": reason, "region": None,
+            "aimed_region": None, "pixel": None, "rise": 0.0}
 
 
 def replay_trial(sample: manifests.Sample, k: int, mask: np.ndarray, config: ReplayConfig, library: Library,
-                 recorder: Recorder | None = None, caption: str = "") -> dict:
+                 recorder: Recorder | None = None, caption: str = "", targeted: bool = False) -> dict:
     """One trial: the record of instance ``k`` of ``sample`` grasped at the point of ``mask``,
     its meshes from ``library``; ``recorder`` is attached to the trial's client and called after
-    every simulation step (its frames captioned with the image, the instance and ``caption``)."""
+    every simulation step (its frames captioned with the image, the instance and ``caption``);
+    ``targeted``: the instance is a text target, another object held is ``Wrong object``."""
     started = time.perf_counter()
     meta = sample.meta
     index = int(meta["instance_objects"][k])
     camera = meta["camera"]
-    record = {"key": sample.key, "instance_id": int(sample.instance_ids[k]), "category": sample.categories[k],
-              "occluded_rate": float(sample.occluded_rate[k]), "outcome": "Fail", "reason": "", "region": None,
-              "aimed_region": None, "pixel": None, "rise": 0.0}
+    record = trial_record(sample, k)
     regions = split_regions(sample.amodal_masks[k])
     try:
         grasp = top_grasp(mask, sample.depth, sample.K, np.asarray(camera["world_from_camera"]),
@@ -124,50 +133,91 @@ def replay_trial(sample: manifests.Sample, k: int, mask: np.ndarray, config: Rep
             foam = LocalFoam(arm, world.objects[index], scene.foam, grasp.point_world, config.foam)
         if recorder is not None:
             recorder.attach(client, f"{sample.key} instance {int(sample.instance_ids[k])} ({caption})")
+        others = tuple(body for j, body in enumerate(world.objects) if j != index)
         with foam if foam is not None else nullcontext():
-            result = run_trial(arm, world.objects[index], grasp, scene.setup.floor, config.grasp, recorder, foam)
+            result = run_trial(arm, world.objects[index], grasp, scene.setup.floor, config.grasp, recorder, foam,
+                               others)
         if foam is not None:
             record["foam"] = foam.record()
     finally:
         pb.disconnect(client)
     record["rise"], record["reason"] = result.rise, result.reason
+    if result.lifted:
+        lifted = world.objects.index(result.lifted[0])
+        record["lifted_object"], record["lifted_category"] = lifted, scene.objects[lifted].category
     if result.held:
         placed = meta["scene"]["objects"][index]
         before = pose_matrix(placed["position"], placed["orientation"]) @ np.r_[result.grasp_in_object, 1.0]
         pixel = project(before[:3], sample.K, np.asarray(camera["world_from_camera"]))
         record["region"] = regions.band(pixel)
         record["outcome"] = "Good" if record["region"] == REGION_A else "Poor"
+    elif result.lifted:
+        record["reason"] = (f"held object {record['lifted_object']} (a {record['lifted_category']}), "
+                            f"not the {'target' if targeted else 'object aimed at'}")
+        record["outcome"] = WRONG_OBJECT if targeted else "Fail"
     return record | {"seconds": time.perf_counter() - started}
 
 
+def run_one(sample: manifests.Sample, k: int, target: Target | None, seen: Completed, names: list | None,
+            config: ReplayConfig, library: Library, recorder: Recorder | None, caption: str,
+            detailed: bool) -> dict:
+    """The record of trial ``(k, target)`` on ``sample`` as the visible source ``seen`` it (its
+    detections' ``names`` for a target); ``detailed``: record which detection was used."""
+    if target is None:
+        row = int(seen.rows[k])
+        if row < 0:
+            return trial_record(sample, k, NOT_DETECTED) | {"detection": None, "seconds": 0.0}
+        record = replay_trial(sample, k, seen.amodal[row], config, library, recorder, caption)
+        return record | {"detection": row} if detailed else record
+    chosen = select(target, names)
+    about = {"target": str(target), "detection": chosen.index, "matches": list(chosen.matches),
+             "detection_instance_id": None}
+    if chosen.index is not None and seen.matched[chosen.index] >= 0:
+        about["detection_instance_id"] = int(sample.instance_ids[seen.matched[chosen.index]])
+    if chosen.status != SELECTED:
+        return trial_record(sample, k, chosen.status) | about | {"seconds": 0.0}
+    record = replay_trial(sample, k, seen.amodal[chosen.index], config, library, recorder, caption, targeted=True)
+    return record | about
+
+
 def replay(dataset: manifests.Dataset | str | Path, predictor: Predictor, config: ReplayConfig | None = None, *,
-           split: str | None = None, name: str | None = None, recorder: Recorder | None = None) -> dict:
+           split: str | None = None, name: str | None = None, recorder: Recorder | None = None,
+           visible: VisibleSource = ground_truth, visible_name: str | None = None) -> dict:
     """Run every selected trial of ``dataset`` (a Dataset, or a manifest path read at ``split``),
-    grasping at the points of the masks ``predictor`` gives for the ground-truth visible masks;
-    the report (settings, per-class table, trials), naming the masks ``name`` (default: the
-    predictor's own name)."""
+    grasping at the points of the masks ``predictor`` gives for the visible masks of ``visible``
+    (the ground truth's by default; reported as ``visible_name``), at ``config.target`` when
+    given (module docstring); the report (settings, per-class table, trials), naming the masks
+    ``name`` (default: the predictor's own name)."""
     config = config or ReplayConfig()
     if config.foam_physics not in FOAM_PHYSICS:
         raise ConfigError("foam_physics", config.foam_physics, f"expected one of {', '.join(FOAM_PHYSICS)}")
     name = name or predictor_name(predictor)
+    detailed = visible is not ground_truth or config.target is not None
     with manifests.opened(dataset, split) as ds:
-        chosen = select_trials(ds, config.scene, config.trials, config.min_occluded)
+        chosen: list[Trial] = (
+            [(i, k, None) for i, k in select_trials(ds, config.scene, config.trials, config.min_occluded)]
+            if config.target is None else
+            select_target_trials(ds, config.target, config.scene, config.trials, config.min_occluded))
         if not chosen:
-            raise InputError(f"{ds.path}: no trials: no instance at least {config.min_occluded:g} occluded in an "
-                             f"image of a {config.scene}-object scene")
+            named = "" if config.target is None else f" named by target {config.target!r}"
+            raise InputError(f"{ds.path}: no trials: no instance{named} at least {config.min_occluded:g} occluded "
+                             f"in an image of a {config.scene}-object scene")
         generated_with = ds.manifest["producer"].get("config", {}).get("objects_dir")
         library = Library(config.cache_dir, config.objects_dir or generated_with)
         records, current = [], None
-        for i, k in progress(chosen, total=len(chosen), desc="grasp trials", unit="trial"):
+        for i, k, target in progress(chosen, total=len(chosen), desc="grasp trials", unit="trial"):
             if i != current:
                 sample, current = ds[i], i
-                masks = predict_masks(predictor, sample, sample.visible_masks)
-            records.append(replay_trial(sample, k, masks[k], config, library, recorder, name))
-    table = count_by_class(records, "outcome", OUTCOMES)
+                seen = completed(sample, visible, predictor)
+                names = None if config.target is None else detection_names(seen.detections, sample)
+            records.append(run_one(sample, k, target, seen, names, config, library, recorder, name, detailed))
+    outcomes = OUTCOMES if config.target is None else TARGET_OUTCOMES
+    table = count_by_class(records, "outcome", outcomes)
     seconds = [r["seconds"] for r in records]
     settings = {"manifest": str(ds.path), "split": ds.split, "scene": config.scene,
                 "min_occluded": config.min_occluded, "point": config.method, "trials": len(records),
                 "masks": name, "checkpoint": None, "checkpoint_sha256": None, **predictor_record(predictor),
+                **source_settings(visible, visible_name), "target": config.target,
                 "foam_physics": config.foam_physics,
                 "foam": asdict(config.foam) if config.foam_physics == "local" else None,
                 "grasp": asdict(config.grasp), "arm": asdict(config.arm),
@@ -176,10 +226,12 @@ def replay(dataset: manifests.Dataset | str | Path, predictor: Predictor, config
 
 
 def render_markdown(report: dict) -> str:
-    """The report's per-class Good / Poor / Fail table as markdown, with a title line."""
+    """The report's per-class Good / Poor / Fail (/ Wrong object, with a target) table as
+    markdown, with a title line."""
     st = report["settings"]
     occluded = f", objects at least {st['min_occluded']:.0%} occluded" if st["min_occluded"] else ""
-    title = (f"## Grasp replay: {st['masks']} masks, {st['point']} points, {st['scene']}-object scenes of "
-             f"{Path(st['manifest']).parent.name}{occluded} (split {st['split'] or 'all'}), foam physics "
-             f"{st['foam_physics']}: {st['trials']} trials")
-    return f"{title}\n\n{markdown(report['table'], OUTCOMES)}"
+    target = "" if st.get("target") is None else f", target {st['target']!r}"
+    title = (f"## Grasp replay: {st['masks']} masks{visible_words(st)}, {st['point']} points{target}, "
+             f"{st['scene']}-object scenes of {Path(st['manifest']).parent.name}{occluded} (split "
+             f"{st['split'] or 'all'}), foam physics {st['foam_physics']}: {st['trials']} trials")
+    return f"{title}\n\n{markdown(report['table'], OUTCOMES if st.get('target') is None else TARGET_OUTCOMES)}"

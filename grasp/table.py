@@ -1,12 +1,15 @@
 """Per-class count tables of grasp records, as the paper reports them (G / P / F per class).
 
 A record is a dict with at least ``category`` and the counted field (``outcome`` of a replayed
-trial: Good / Poor / Fail; ``region`` of a grasp point: A / B / outside / none). Tables are
-``{class: {value: count}}`` with classes sorted and a last row ``total``.
+trial: Good / Poor / Fail, and Wrong object when grasping text targets; ``region`` of a grasp
+point: A / B / outside / none). Tables are ``{class: {value: count}}`` with classes sorted and a
+last row ``total``.
 """
 from __future__ import annotations
 
 OUTCOMES = ("Good", "Poor", "Fail")
+WRONG_OBJECT = "Wrong object"
+TARGET_OUTCOMES = OUTCOMES + (WRONG_OBJECT,)
 TOTAL = "total"
 
 

@@ -12,10 +12,12 @@ object under the palm, a fingertip on its rim or on a bin wall, or the foam's pu
 the physics; without it the hand passes through the foam). Then the fingers close, the hand goes
 back up the same line by ``lift`` and holds.
 
-Held: at the end of the hold the target object is ``held_fraction * lift`` or more above where it
-started and at least one finger touches it. The gripper centre at closure is recorded in the
-object's frame, so that it can be scored on the object's full mask as it lay before the grasp.
-Lengths in metres, times in simulated seconds.
+Held: at the end of the hold an object is ``held_fraction * lift`` or more above where it
+started and at least one finger touches it. The trial's result says whether the target is held,
+and which of the ``others`` (the scene's other objects) are (the hand took another object than
+the one aimed at, or two at once). The gripper centre at closure is recorded in the target's
+frame, so that it can be scored on the target's full mask as it lay before the grasp. Lengths
+in metres, times in simulated seconds.
 """
 from __future__ import annotations
 
@@ -52,12 +54,14 @@ class GraspConfig:
 @dataclass
 class TrialResult:
     """``held`` or not, and why (``reason`` is empty when held); ``grasp_in_object`` (3,) the
-    gripper centre at closure in the target's frame; ``rise`` how far the target ended up."""
+    gripper centre at closure in the target's frame; ``rise`` how far the target ended up;
+    ``lifted`` the bodies of the other objects held at the end, the most risen first."""
 
     held: bool
     reason: str
     grasp_in_object: np.ndarray | None = None
     rise: float = 0.0
+    lifted: tuple[int, ...] = ()
 
 
 def body_pose(arm: KinovaArm, body: int) -> np.ndarray:
@@ -135,10 +139,20 @@ def descend(arm: KinovaArm, waypoints: list[np.ndarray], steps_per_waypoint: int
     return len(waypoints)
 
 
+def held_others(arm: KinovaArm, starts: dict[int, float], needed: float) -> tuple[int, ...]:
+    """The bodies of ``starts`` (body -> its height before the grasp) now ``needed`` or more above
+    it and touched by a finger, the most risen first."""
+    rises = {body: float(body_pose(arm, body)[2, 3]) - start for body, start in starts.items()}
+    held = [body for body, rise in rises.items() if rise >= needed and arm.touching(body)]
+    return tuple(sorted(held, key=lambda body: -rises[body]))
+
+
 def run_trial(arm: KinovaArm, target: int, grasp: GraspPose, floor: float, config: GraspConfig | None = None,
-              observer: Callable[[], None] | None = None, foam: LocalFoam | None = None) -> TrialResult:
+              observer: Callable[[], None] | None = None, foam: LocalFoam | None = None,
+              others: tuple[int, ...] = ()) -> TrialResult:
     """Grasp body ``target`` at ``grasp`` (module docstring); ``floor`` = height of the support;
-    ``observer`` is called after every simulation step (to record frames), after ``foam``."""
+    ``observer`` is called after every simulation step (to record frames), after ``foam``;
+    ``others``: the bodies of the scene's other objects, checked for being held at the end."""
     config = config or GraspConfig()
     client = arm.client
     motion, reason = plan(arm, grasp, floor, config)
@@ -164,6 +178,7 @@ def run_trial(arm: KinovaArm, target: int, grasp: GraspPose, floor: float, confi
     arm.teleport(motion.pregrasp, opening(grasp, config))
     wait(config.settle_time)
     start = height()
+    starts = {body: float(body_pose(arm, body)[2, 3]) for body in others}
     reached = descend(arm, motion.descent, per_waypoint, config.stop_force, step,
                       foam.hand_force if foam is not None else lambda: 0.0)
     wait(config.settle_time)
@@ -180,8 +195,9 @@ def run_trial(arm: KinovaArm, target: int, grasp: GraspPose, floor: float, confi
     wait(config.hold_time)
     rise = height() - start
     needed = config.held_fraction * config.lift
+    lifted = held_others(arm, starts, needed)
     if rise >= needed and arm.touching(target):
-        return TrialResult(True, "", grasp_in_object, rise)
+        return TrialResult(True, "", grasp_in_object, rise, lifted)
     if best_rise >= needed:
-        return TrialResult(False, "dropped during the lift or hold", grasp_in_object, rise)
-    return TrialResult(False, "missed: the object was not lifted", grasp_in_object, rise)
+        return TrialResult(False, "dropped during the lift or hold", grasp_in_object, rise, lifted)
+    return TrialResult(False, "missed: the object was not lifted", grasp_in_object, rise, lifted)

@@ -9,6 +9,7 @@ from __future__ import annotations
 import argparse
 
 from amodal.commands.options import SHARD_HELP, job_slice
+from datagen.assets import ALL, POOLS
 
 
 def _range(kind: type):
@@ -58,6 +59,12 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--objects", default=None, metavar="DIR",
                    help="folder of extra OBJ/URDF models in metres (e.g. YCB); the class of a model is "
                         "its first sub-folder below DIR, or its file name")
+    p.add_argument("--instances", choices=POOLS, default=ALL,
+                   help="which object instances scenes draw from: all (default), seen (the first three "
+                        "quarters of each class's meshes), unseen (the last quarter, at least one mesh of a "
+                        "class with two or more) or mixed (each object from seen or unseen at random); "
+                        "train on seen and hold out unseen or mixed to test on objects no training scene has; "
+                        "each object records its pool and 'amodal eval' reports seen and unseen apart")
     p.add_argument("--seed", type=int, default=0, help="random seed of the whole dataset (default 0)")
     p.add_argument("--workers", type=int, default=1,
                    help="parallel worker processes (default 1); the output is identical for any number")
@@ -104,7 +111,7 @@ def run(args: argparse.Namespace) -> int:
                             objects_per_scene=args.objects_per_scene,
                             foam_depth=(args.foam_depth[0] / 100, args.foam_depth[1] / 100),
                             foam_cover=args.foam_cover, foam_settle=args.foam_settle == "on",
-                            classes=args.classes or [], seed=args.seed, width=args.width, height=args.height,
+                            classes=args.classes or [], instances=args.instances, seed=args.seed, width=args.width, height=args.height,
                             objects_dir=args.objects, cache_dir=args.cache, depth_noise=args.depth_noise,
                             min_visible_px=args.min_visible_px, val_fraction=args.val_fraction,
                             shard_scenes=args.shard_scenes or GenerateConfig.shard_scenes,

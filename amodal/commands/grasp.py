@@ -1,20 +1,31 @@
 """``amodal grasp points|replay``: grasp points from masks, and top grasps replayed with a Kinova
 Gen2 arm in PyBullet on the rebuilt scenes of generated images (the paper's Good / Poor / Fail).
 
-Both print a per-class markdown table, then the same table as one line of JSON; ``--out`` writes
-the full report (settings and every point or trial) as JSON.
+Both feed the predictor the masks of a visible source (``--visible``: the ground truth's, a
+segmenter's or a detections file's) and print a per-class markdown table, then the same table as
+one line of JSON; ``--out`` writes the full report (settings and every point or trial) as JSON.
+``replay --target "blue bowl"`` (or ``--target each``) grasps the object a text names, looked up
+among the detections, and also counts grasps of the wrong object.
 """
 from __future__ import annotations
 
 import argparse
 import json
+from contextlib import contextmanager
+from typing import Iterator
 
 MASK_HELP = ("masks the grasp point is the centre of: visible (the given visible masks, the paper's "
              "baseline), gt-amodal (the ground-truth full masks), convex-hull (the visible masks' "
              "hulls), or a LAC-Net checkpoint file (fed the visible masks)")
+TARGET_HELP = ("grasp the object this text names in each image, '[colour] category' (e.g. 'blue bowl'; "
+               "colour: {colours}; spaces for underscores in the category), looked up among the visible "
+               "source's detections by category and the colour of their pixels; or 'each': every object "
+               "of an image whose colour and category no other one has, in turn. Adds the outcome 'Wrong "
+               "object' (another object held); the default scene kind is then multi")
 
 
 def _common(p: argparse.ArgumentParser) -> None:
+    from amodal.visible_sources import SPEC_HELP
     from grasp.points import METHODS
     p.add_argument("--manifest", required=True, metavar="M", help="manifest.json, or the folder holding it")
     p.add_argument("--split", metavar="S", default=None, help="use this split only (default: every image)")
@@ -22,11 +33,13 @@ def _common(p: argparse.ArgumentParser) -> None:
     p.add_argument("--point", choices=METHODS, default="centroid",
                    help="grasp pixel: the mask's centroid (the paper, default) or its innermost pixel "
                         "(farthest from its edge; stays on curved objects such as bananas)")
+    p.add_argument("--visible", default="gt", metavar="SPEC", help=SPEC_HELP)
     p.add_argument("--device", default="cpu", help="torch device a checkpoint runs on (default cpu)")
 
 
 def register(sub: argparse._SubParsersAction) -> None:
     """Add ``grasp`` and its two actions."""
+    from datagen.colour_names import NAMES
     parser = sub.add_parser("grasp", help="grasp points from masks; Kinova grasp replay in PyBullet",
                             description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     actions = parser.add_subparsers(dest="action", metavar="ACTION", required=True)
@@ -51,8 +64,10 @@ def register(sub: argparse._SubParsersAction) -> None:
     _common(rep)
     rep.add_argument("--trials", type=int, default=None, metavar="N",
                      help="replay the first N trials (image instances) in manifest order (default: all)")
-    rep.add_argument("--scene", choices=("single", "multi", "any"), default="single",
-                     help="images of scenes with one object (default, as the paper), several, or any")
+    rep.add_argument("--scene", choices=("single", "multi", "any"), default=None,
+                     help="images of scenes with one object (default, as the paper; multi with --target), "
+                          "several, or any")
+    rep.add_argument("--target", default=None, metavar="TEXT", help=TARGET_HELP.format(colours=", ".join(NAMES)))
     rep.add_argument("--min-occluded", type=float, default=0.0, metavar="R",
                      help="replay only instances with an occluded rate of at least R, 0..1 (default 0: all)")
     rep.add_argument("--objects", default=None, metavar="DIR",
@@ -79,12 +94,26 @@ def _print(report: dict, text: str, out: str | None) -> None:
     print(json.dumps({"masks": report["settings"]["masks"], "table": report["table"]}))
 
 
+@contextmanager
+def _visible(args: argparse.Namespace) -> Iterator:
+    """The visible source of ``--visible``, closed afterwards when it is a file."""
+    from amodal.visible_sources import resolve_visible
+    source = resolve_visible(args.visible, device=args.device)
+    try:
+        yield source
+    finally:
+        if hasattr(source, "close"):
+            source.close()
+
+
 def run_points(args: argparse.Namespace) -> int:
     """Compute and print the grasp points' region table."""
     from amodal.predictors import resolve
     from grasp.point_survey import render_markdown, survey
     predictor = resolve(args.masks, option="--masks", device=args.device)
-    report = survey(args.manifest, predictor, split=args.split, method=args.point, name=args.masks)
+    with _visible(args) as source:
+        report = survey(args.manifest, predictor, split=args.split, method=args.point, name=args.masks,
+                        visible=source, visible_name=args.visible)
     _print(report, render_markdown(report), args.out)
     return 0
 
@@ -97,12 +126,15 @@ def run_replay(args: argparse.Namespace) -> int:
     from manifests.errors import InputError
     if args.trials is not None and args.trials < 1:
         raise InputError(f"--trials {args.trials}: need >= 1")
-    config = ReplayConfig(trials=args.trials, scene=args.scene, min_occluded=args.min_occluded, method=args.point,
-                          objects_dir=args.objects, foam_visuals=args.gui_video is not None,
+    scene = args.scene or ("single" if args.target is None else "multi")
+    config = ReplayConfig(trials=args.trials, scene=scene, min_occluded=args.min_occluded, method=args.point,
+                          target=args.target, objects_dir=args.objects, foam_visuals=args.gui_video is not None,
                           foam_physics=args.foam_physics)
     predictor = resolve(args.masks, option="--masks", device=args.device)
     recorder = Recorder(args.gui_video, config.grasp.time_step) if args.gui_video else None
-    report = replay(args.manifest, predictor, config, split=args.split, name=args.masks, recorder=recorder)
+    with _visible(args) as source:
+        report = replay(args.manifest, predictor, config, split=args.split, name=args.masks, recorder=recorder,
+                        visible=source, visible_name=args.visible)
     if recorder is not None:
         recorder.write()
     _print(report, render_markdown(report), args.out)

@@ -1,0 +1,120 @@
+"""Text targets ("blue bowl"): which object of an image a text names, among a visible source's
+detections or the ground truth, as the grasp replay's ``--target`` uses them (no simulator needed).
+
+A target text is ``[colour] category``: an optional basic colour term of
+:data:`datagen.colour_names.PALETTE` ("grey" is read as gray), then a category of the dataset,
+written with spaces or underscores ("power drill" is ``power_drill``). :data:`EACH` ("each")
+stands for every uniquely nameable object of an image in turn (:func:`nameable`).
+
+Names: an object's name is the pair (colour name, category). A ground-truth instance's colour is
+the one its scene object recorded (:func:`datagen.object_colours.recorded_colour_name`), else
+that of its visible pixels in the image (:func:`datagen.colour_names.pixels_colour_name`). A
+detection's category is its predicted one; its colour is its instance's recorded one when the
+detections carry instance ids (the ground truth; a detections file written with them), else
+that of the image's pixels under its visible mask.
+
+Selection (:func:`select`) is a value, never an error: ``selected`` (the one detection whose name
+matches), ``target not found`` (none matches) or ``target ambiguous`` (two or more match alike).
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import manifests
+from datagen.colour_names import PALETTE, pixels_colour_name
+from datagen.object_colours import recorded_colour_name
+from evaluation.detections import Detections
+from manifests.errors import InputError
+
+EACH = "each"
+ALIASES = {"grey": "gray"}
+SELECTED, NOT_FOUND, AMBIGUOUS = "selected", "target not found", "target ambiguous"
+
+Name = tuple[str | None, str]
+
+
+@dataclass(frozen=True)
+class Target:
+    """A parsed target text: ``colour`` (a palette term, None: any) and ``category``."""
+
+    colour: str | None
+    category: str
+
+    def __str__(self) -> str:
+        return self.category if self.colour is None else f"{self.colour} {self.category}"
+
+    def matches(self, name: Name) -> bool:
+        """Whether an object named ``name`` (colour, category) is what the target names."""
+        colour, category = name
+        return category == self.category and (self.colour is None or colour == self.colour)
+
+
+def parse_target(text: str, categories: list[str], *, option: str = "--target") -> Target:
+    """The target ``text`` names (module docstring), its category one of ``categories``; raises
+    InputError naming the palette and the categories when it names none."""
+    words = text.split()
+    known = sorted(set(categories))
+    expected = (f"expected '[colour] category' with a colour of {', '.join(PALETTE)} and a category of "
+                f"{', '.join(known) or '(none: the dataset has no instances)'}")
+    if not words:
+        raise InputError(f"{option} {text!r}: empty; {expected}")
+    if "_".join(words) in known:
+        return Target(None, "_".join(words))
+    colour = ALIASES.get(words[0].lower(), words[0].lower())
+    category = "_".join(words[1:])
+    if colour not in PALETTE:
+        raise InputError(f"{option} {text!r}: {words[0]!r} is not a colour and {'_'.join(words)!r} not a "
+                         f"category; {expected}")
+    if category not in known:
+        problem = "no category after the colour" if not category else f"no category {category!r} in the dataset"
+        raise InputError(f"{option} {text!r}: {problem}; {expected}")
+    return Target(colour, category)
+
+
+def instance_names(sample: manifests.Sample) -> list[Name]:
+    """(colour name, category) of each ground-truth instance of ``sample`` (module docstring)."""
+    objects = (sample.meta or {}).get("scene", {}).get("objects", [])
+    index = (sample.meta or {}).get("instance_objects", [])
+    names = []
+    for k, category in enumerate(sample.categories):
+        colour = recorded_colour_name(objects[index[k]]) if k < len(index) else None
+        names.append((colour or pixels_colour_name(sample.rgb, sample.visible_masks[k]), category))
+    return names
+
+
+def detection_names(detections: Detections, sample: manifests.Sample) -> list[Name]:
+    """(colour name, category) of each detection of ``sample``'s image (module docstring)."""
+    if detections.instance_ids is not None:
+        truth = dict(zip(sample.instance_ids.tolist(), instance_names(sample)))
+        return [(truth[int(i)][0], c) for i, c in zip(detections.instance_ids, detections.categories)]
+    return [(pixels_colour_name(sample.rgb, mask), c) for mask, c in zip(detections.masks, detections.categories)]
+
+
+@dataclass(frozen=True)
+class Selection:
+    """What a target found among named objects: ``status`` (``SELECTED``, ``NOT_FOUND`` or
+    ``AMBIGUOUS``), ``index`` of the one selected (None otherwise), every ``matches``."""
+
+    status: str
+    index: int | None
+    matches: tuple[int, ...]
+
+
+def select(target: Target, names: list[Name]) -> Selection:
+    """The object of ``names`` that ``target`` names (module docstring)."""
+    found = tuple(j for j, name in enumerate(names) if target.matches(name))
+    if len(found) == 1:
+        return Selection(SELECTED, found[0], found)
+    return Selection(NOT_FOUND if not found else AMBIGUOUS, None, found)
+
+
+def nameable(names: list[Name]) -> list[int]:
+    """The objects of ``names`` whose (colour, category) pair no other one has, in order."""
+    return [j for j, name in enumerate(names) if names.count(name) == 1]
+
+
+def target_instance(target: Target, sample: manifests.Sample) -> int | None:
+    """The ground-truth instance of ``sample`` that ``target`` names, None when it names none or
+    several (the text then defines no trial on this image)."""
+    chosen = select(target, instance_names(sample))
+    return chosen.index
