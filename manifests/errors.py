@@ -16,8 +16,12 @@ class ConfigError(InputError):
     (``scenes=0: need >= 1``); ``field`` lets a command line name its own option too."""
 
     def __init__(self, field: str, value: object, need: str) -> None:
-        self.field = field
+        self.field, self.value, self.need = field, value, need
         super().__init__(f"{field}={value!r}: {need}")
+
+    def __reduce__(self):
+        """Pickled by its three fields, so an error raised in a worker process reaches the parent."""
+        return type(self), (self.field, self.value, self.need)
 
 
 def check_format(obj: object, path: str | Path, *, name: str, version: int, what: str) -> None:

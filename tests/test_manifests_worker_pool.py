@@ -27,6 +27,18 @@ def test_a_failing_call_is_raised():
         list(run_unordered(_fail_at_three, [(k,) for k in range(6)], workers=2, calls_per_worker=1))
 
 
+def test_a_config_error_in_a_worker_reaches_the_parent_whole():
+    from manifests.errors import ConfigError
+    with pytest.raises(ConfigError, match=r"^batch_size=4: need 1..3") as raised:
+        list(run_unordered(_bad_config, [(4,)], workers=1, calls_per_worker=1))
+    assert raised.value.field == "batch_size"
+
+
+def _bad_config(size):
+    from manifests.errors import ConfigError
+    raise ConfigError("batch_size", size, "need 1..3")
+
+
 def _tree(out):
     shards = {p.name: p.read_bytes() for p in sorted((out / "shards").glob("*.h5"))}
     return {"manifest": json.loads((out / "manifest.json").read_text()), "shards": shards}
