@@ -13,8 +13,8 @@ from importlib.metadata import PackageNotFoundError, version
 
 from manifests.errors import ConfigError, InputError
 
-COMMANDS = ["demo", "generate", "convert", "export", "manifest", "show", "train", "eval", "predict", "grasp",
-            "browse"]
+COMMANDS = ["demo", "generate", "convert", "export", "manifest", "show", "train", "segment", "eval", "predict",
+            "grasp", "browse"]
 
 log = logging.getLogger("amodal")
 

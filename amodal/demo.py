@@ -2,12 +2,14 @@
 
 Output tree under ``out``::
 
-    data/train/       generated training scenes (manifest.json + shards)
-    data/heldout/     held-out scenes (another seed) for evaluation
+    data/train/       generated training scenes (manifest.json + shards), seen object instances only
+    data/heldout/     held-out scenes (another seed) for evaluation, each object a seen or an
+                      unseen instance (meshes no training scene has) at random
     data/grasp/       held-out single-object scenes of the paper's classes, each object partly
                       buried by a foam mound (--foam-cover 0.3:0.7), for grasping
     run/              the LAC-Net training run (checkpoint.pt, metrics.jsonl)
     eval/<method>.json, grasp/<masks>.json    the reports of each stage
+    segment/, eval/detected-*, grasp/target-*  the raw-frame chain (amodal.raw_frames)
     eval/lacnet-predictions/                  LAC-Net's held-out amodal masks (a dataset)
     browse/index.html                         the held-out scenes in the web browser, with them
     report.md, report.html, figures/*.png     the summary for people
@@ -58,9 +60,11 @@ QUICK = DemoPlan(train_scenes=3, heldout_scenes=2, views=1, width=160, height=12
                  foam_depth=(0.01, 0.04), steps=4, size=64, batch_size=4, grasp_scenes=2, val_images=2)
 
 
-def generate(out: Path, plan: DemoPlan, *, seed: int, scenes: int, single: bool = False) -> Path:
+def generate(out: Path, plan: DemoPlan, *, seed: int, scenes: int, single: bool = False,
+             instances: str = "all") -> Path:
     """One generated dataset of the plan (resumes a killed run); returns its manifest. ``single``:
-    one object per scene, partly buried by a foam mound (the paper's grasp set-up)."""
+    one object per scene, partly buried by a foam mound (the paper's grasp set-up); ``instances``:
+    the object-instance pool (``datagen.assets.POOLS``)."""
     from datagen.pipeline import GenerateConfig, run
     if (out / "manifest.json").exists():
         return out / "manifest.json"
@@ -68,7 +72,8 @@ def generate(out: Path, plan: DemoPlan, *, seed: int, scenes: int, single: bool 
                             width=plan.width, height=plan.height,
                             objects_per_scene=(1, 1) if single else plan.objects,
                             foam_depth=GRASP_FOAM_DEPTH if single else plan.foam_depth,
-                            foam_cover=GRASP_COVER if single else None, classes=["paper"], val_fraction=0.0)
+                            foam_cover=GRASP_COVER if single else None, classes=["paper"], val_fraction=0.0,
+                            instances=instances)
     return in_stage_process(functools.partial(run, version=_version()), config, out)
 
 
@@ -127,34 +132,40 @@ def _version() -> str:
 def run_demo(out: str | Path, *, quick: bool = False, seed: int = 0) -> Path:
     """Run every stage into ``out``; returns the path of ``report.md``."""
     from amodal.predictors import resolve
+    from amodal.raw_frames import FULL_CHAIN, QUICK_CHAIN, run_chain, train_segmenter
     from amodal.report import write_report
     from browse import SiteConfig, build_site
     from evaluation import GROUND_TRUTH, evaluate
     from grasp import replay
     out = Path(out)
     plan = QUICK if quick else FULL
-    log.info("[1/5] generating foam scenes (%d train, %d held-out, %d single-object)",
+    chain_plan = QUICK_CHAIN if quick else FULL_CHAIN
+    log.info("[1/6] generating foam scenes (%d train, %d held-out, %d single-object)",
              plan.train_scenes, plan.heldout_scenes, plan.grasp_scenes)
-    train_m = generate(out / "data/train", plan, seed=seed, scenes=plan.train_scenes)
-    heldout_m = generate(out / "data/heldout", plan, seed=seed + 1, scenes=plan.heldout_scenes)
-    grasp_m = generate(out / "data/grasp", plan, seed=seed + 2, scenes=plan.grasp_scenes, single=True)
-    log.info("[2/5] training LAC-Net (cpu-small, %d steps at %dx%d)", plan.steps, plan.size, plan.size)
+    train_m = generate(out / "data/train", plan, seed=seed, scenes=plan.train_scenes, instances="seen")
+    heldout_m = generate(out / "data/heldout", plan, seed=seed + 1, scenes=plan.heldout_scenes, instances="mixed")
+    grasp_m = generate(out / "data/grasp", plan, seed=seed + 2, scenes=plan.grasp_scenes, single=True,
+                       instances="mixed")
+    log.info("[2/6] training LAC-Net (cpu-small, %d steps at %dx%d)", plan.steps, plan.size, plan.size)
     checkpoint = train(out / "run", train_m, heldout_m, plan, seed=seed)
-    log.info("[3/5] evaluating on the held-out scenes")
+    log.info("[3/6] evaluating on the held-out scenes")
     methods = {"visible": "visible", "convex-hull": "convex-hull"}
     evals = {name: cached(out / f"eval/{name}.json",
                           lambda m=method: evaluate(heldout_m, resolve(m), name=m))
              for name, method in methods.items()}
     evals["lacnet"] = cached(out / "eval/lacnet.json",
                              lambda: evaluate_lacnet(heldout_m, checkpoint, out / "eval/lacnet-predictions"))
-    log.info("[4/5] replaying grasps on single-object foam scenes")
+    log.info("[4/6] replaying grasps on single-object foam scenes")
     grasps = {name: cached(out / f"grasp/{name}.json",
                            lambda m=masks: replay(grasp_m, resolve(m), name=m))
               for name, masks in {"visible": "visible", "convex-hull": "convex-hull", "lacnet": str(checkpoint),
                                   GROUND_TRUTH: GROUND_TRUTH}.items()}
-    log.info("[5/5] writing the report and the browser of the held-out scenes")
+    log.info("[5/6] raw frames: training the segmenter, detected visible masks, text-target grasps")
+    segmenter = train_segmenter(out / "segment", train_m, chain_plan, seed=seed)
+    chain = run_chain(out, heldout=heldout_m, lacnet=checkpoint, segmenter=segmenter, plan=chain_plan)
+    log.info("[6/6] writing the report and the browser of the held-out scenes")
     lacnet_report = out / "eval/lacnet.json" if "per_instance" in evals["lacnet"] else None
     site = build_site(SiteConfig(heldout_m, out / "browse", eval_report=lacnet_report,
                                  title="held-out scenes: LAC-Net (cpu-small)"))
     return write_report(out, plan=plan, quick=quick, heldout=heldout_m, checkpoint=checkpoint,
-                        evals=evals, grasps=grasps, browser=site.index)
+                        evals=evals, grasps=grasps, chain=chain, browser=site.index)

@@ -53,6 +53,20 @@ def eval_table(evals: dict[str, dict]) -> str:
     return "\n".join(lines) + "\n"
 
 
+def pool_table(evals: dict[str, dict]) -> str:
+    """mIoU full / occ of each method on seen and unseen object instances ('' when the held-out
+    scenes do not have both)."""
+    if any(r.get("by_pool") is None for r in evals.values()):
+        return ""
+    lines = ["| method | seen: instances | seen: mIoU full | seen: mIoU occ | unseen: instances | "
+             "unseen: mIoU full | unseen: mIoU occ |", "|---|---|---|---|---|---|---|"]
+    for name, r in evals.items():
+        cells = [f"{p['instances']} | {_pct(p['miou_full'])} | {_pct(p['miou_occ'])}"
+                 for p in (r["by_pool"]["seen"], r["by_pool"]["unseen"])]
+        lines.append(f"| {EVAL_NAMES.get(name, name)} | " + " | ".join(cells) + " |")
+    return "\n".join(lines) + "\n"
+
+
 def grasp_table(grasps: dict[str, dict]) -> str:
     """One row per grasp-point source: Good / Poor / Fail totals."""
     lines = ["| grasp points | Good | Poor | Fail | trials |", "|---|---|---|---|---|"]
@@ -178,9 +192,11 @@ def overlay_figure(heldout: Path, checkpoint: Path, path: Path, count: int = 3) 
 
 
 def write_report(out: Path, *, plan, quick: bool, heldout: Path, checkpoint: Path, evals: dict[str, dict],
-                 grasps: dict[str, dict], browser: Path | None = None) -> Path:
+                 grasps: dict[str, dict], chain: dict | None = None, browser: Path | None = None) -> Path:
     """Write ``report.md``, its figures and ``report.html`` under ``out``, linking ``browser``
-    (the index of the held-out scenes' site) when given; returns the markdown report's path."""
+    (the index of the held-out scenes' site) and the raw-frame ``chain``'s section
+    (:func:`amodal.raw_frames.run_chain`) when given; returns the markdown report's path."""
+    from amodal.report_chain import chain_section
     from amodal.report_html import write_html
     from evaluation import render_markdown as eval_markdown
     from grasp.runner import render_markdown as grasp_markdown
@@ -191,8 +207,11 @@ def write_report(out: Path, *, plan, quick: bool, heldout: Path, checkpoint: Pat
     lines = [f"# amodal demo{' (--quick)' if quick else ''}", "",
              "## Settings", "", plan_table(plan),
              "## Held-out evaluation (ground-truth visible masks)", "", eval_table(evals),
+             *(["Seen and unseen object instances (unseen: meshes no training scene has):", "", pool_table(evals)]
+               if pool_table(evals) else []),
              "## Grasp replay (single-object foam scenes)", "", grasp_table(grasps),
              "## The paper's claims at this scale", "", *claims(evals, grasps), "",
+             *(chain_section(evals, chain) if chain is not None else []),
              "## Figures", "", "![samples](figures/samples.png)", "", "![loss](figures/loss.png)", "",
              "![grasps](figures/grasps.png)", ""]
     if browser is not None:
@@ -203,6 +222,9 @@ def write_report(out: Path, *, plan, quick: bool, heldout: Path, checkpoint: Pat
     lines += ["## Full reports", ""]
     lines += [eval_markdown(r) for r in evals.values()]
     lines += [grasp_markdown(r) for r in grasps.values()]
+    if chain is not None:
+        lines += [eval_markdown(r) for r in chain["detected"].values()]
+        lines += [grasp_markdown(r) for r in chain["targets"].values()]
     path = out / "report.md"
     atomic.write_bytes(path, "\n".join(lines).encode())
     write_html(path)

@@ -49,7 +49,9 @@ log = logging.getLogger(__name__)
 
 OWN_OCCLUSION = "the source's occlusion masks"
 DERIVED_OCCLUSION = "amodal minus visible"
-INVISIBLE_FROM = "amodal minus the fed visible mask"  # no method here predicts a visible mask of its own
+# predictors return amodal masks only, so a model's own visible output (LAC-Net has a visible head)
+# does not reach the evaluation: every method's hidden part is taken against the fed visible mask
+INVISIBLE_FROM = "amodal minus the fed visible mask"
 SCENE_KEYS = ("overlap_p", "overlap_r", "overlap_f", "boundary_p", "boundary_r", "boundary_f",
               "f75", "miou")
 

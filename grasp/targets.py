@@ -118,3 +118,21 @@ def target_instance(target: Target, sample: manifests.Sample) -> int | None:
     several (the text then defines no trial on this image)."""
     chosen = select(target, instance_names(sample))
     return chosen.index
+
+
+def choose(detections: Detections, frame: manifests.Sample, text: str | None,
+           categories: list[str] | None = None) -> tuple[int, Name]:
+    """The detection of a raw ``frame`` that ``text`` names (its categories one of ``categories``,
+    default the detections' own), or the only detection when ``text`` is None; InputError naming
+    what was found when none or several match."""
+    names = detection_names(detections, frame)
+    found = ", ".join(f"{c or '?'} {k} ({s:.2f})" for (c, k), s in zip(names, detections.scores)) or "nothing"
+    if text is None:
+        if len(detections) != 1:
+            raise InputError(f"{frame.key}: {len(detections)} objects detected ({found}); name one with --target")
+        return 0, names[0]
+    target = parse_target(text, categories or list(detections.categories))
+    chosen = select(target, names)
+    if chosen.status != SELECTED:
+        raise InputError(f"{frame.key}: --target {text!r}: {chosen.status} among the detections ({found})")
+    return chosen.index, names[chosen.index]

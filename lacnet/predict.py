@@ -7,7 +7,7 @@ instance to complete; the result is (N,H,W) bool, the amodal probability > 0.5 o
 resized back onto its window. An instance whose visible mask is empty has nothing to complete
 and gets an empty amodal mask.
 
-``predict_files`` does the same for one frame given as image files (``amodal predict``).
+``complete_frame`` does the same for one visible mask of a raw frame (``amodal predict``).
 """
 from __future__ import annotations
 
@@ -21,7 +21,7 @@ import torch
 
 import manifests
 from manifests import atomic, draw
-from manifests.errors import ConfigError, InputError
+from manifests.errors import InputError
 from manifests.sample import mask_boxes
 from manifests.shard import sha256_file
 from lacnet import checkpoint
@@ -109,44 +109,14 @@ def load_predictor(path: str | os.PathLike, *, crop_box: str = "visible",
                                union_visible=bool(checkpoint.options(config)["union_visible"]), record=record)
 
 
-def read_image(path: str | os.PathLike, *, what: str, flags: int) -> np.ndarray:
-    """An image file decoded by OpenCV; InputError naming ``path`` when missing or unreadable."""
-    data = np.fromfile(path, dtype=np.uint8) if os.path.isfile(path) else None
-    image = None if data is None else cv2.imdecode(data, flags)
-    if image is None:
-        raise InputError(f"{path}: cannot read the {what} image")
-    return image
-
-
-def predict_files(checkpoint_path: str, rgb_path: str, depth_path: str, visible_path: str,
-                  out: str, *, depth_scale: float = 1e-3,
-                  device: str = "cpu") -> tuple[Path, Path]:
-    """Complete one visible mask of one RGB-D frame; writes the amodal mask and an overlay.
-
-    ``rgb_path``: 8-bit colour image; ``depth_path``: 16-bit (or 8-bit) single-channel image,
-    metres = value * ``depth_scale``, 0 = invalid; ``visible_path``: mask, channel 0 > 0 inside.
-    Writes ``out`` (uint8 0/255 amodal mask) and ``<out stem>_overlay.png`` (RGB with the
-    visible part and the predicted hidden part tinted). Returns both paths.
-    """
-    rgb = read_image(rgb_path, what="RGB", flags=cv2.IMREAD_COLOR)[:, :, ::-1]
-    depth = read_image(depth_path, what="depth", flags=cv2.IMREAD_UNCHANGED)
-    mask = read_image(visible_path, what="visible-mask", flags=cv2.IMREAD_UNCHANGED)
-    if depth.ndim != 2:
-        raise InputError(f"{depth_path}: depth image has {depth.shape[2]} channels, expected 1")
-    visible = (mask if mask.ndim == 2 else mask[:, :, 0]) > 0
-    for path, image in ((depth_path, depth), (visible_path, visible)):
-        if image.shape[:2] != rgb.shape[:2]:
-            raise InputError(f"{path}: image is {image.shape[1]}x{image.shape[0]}, the RGB image "
-                             f"{rgb_path} is {rgb.shape[1]}x{rgb.shape[0]}")
-    if not visible.any():
-        raise InputError(f"{visible_path}: the visible mask has no pixels inside")
-    if not depth_scale > 0:
-        raise ConfigError("depth_scale", depth_scale, "need > 0")
-    sample = manifests.Sample(rgb=np.ascontiguousarray(rgb),
-                              depth=(depth.astype(np.float64) * depth_scale).astype(np.float32),
-                              visible_masks=visible[None], amodal_masks=visible[None])
-    predictor = load_predictor(checkpoint_path, device=device)
-    amodal = predictor(sample, visible[None])[0]
+def complete_frame(checkpoint_path: str | os.PathLike, frame: manifests.Sample, visible: np.ndarray,
+                   out: str | os.PathLike, *, device: str = "cpu") -> tuple[Path, Path]:
+    """Complete one (H, W) visible mask of an RGB-D ``frame`` (``manifests.frame.read_frame``)
+    with a checkpoint; writes ``out`` (uint8 0/255 amodal mask) and ``<out stem>_overlay.png``
+    (RGB with the visible part and the predicted hidden part tinted). Returns both paths."""
+    sample = manifests.Sample(rgb=frame.rgb, depth=frame.depth, K=frame.K, visible_masks=visible[None],
+                              amodal_masks=visible[None], key=frame.key)
+    amodal = load_predictor(checkpoint_path, device=device)(sample, visible[None])[0]
     out_path = Path(out)
     overlay_path = out_path.with_name(f"{out_path.stem}_overlay.png")
     ok, png = cv2.imencode(".png", amodal.astype(np.uint8) * 255)

@@ -12,6 +12,10 @@ def test_quick_demo_writes_the_report_and_resumes(tmp_path, capsys):
     assert "| objects per scene | 2 to 3 |" in report and "DemoPlan(" not in report
     for method in ("visible (baseline)", "convex hull (baseline)", "LAC-Net (cpu-small)"):
         assert f"| {method} |" in report
+        assert f"| {method} | segmenter |" in report and f"| {method} | ground truth |" in report
+    assert "## From raw frames: segmenter -> LAC-Net -> grasp" in report
+    assert "| grasp points | Good | Poor | Fail | Wrong object | trials |" in report
+    assert (out / "segment/checkpoint.pt").exists() and (out / "segment/heldout-detections.npz").exists()
     for name in ("samples", "loss", "grasps"):
         png = out / "figures" / f"{name}.png"
         assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"

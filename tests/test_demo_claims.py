@@ -3,6 +3,7 @@ a paired bootstrap interval (mIoU) or a sign test (grasps)."""
 import numpy as np
 
 from amodal.report import claims
+from amodal.report_chain import chain_claims
 
 
 def report(full: np.ndarray, occ: np.ndarray) -> dict:
@@ -36,3 +37,18 @@ def test_claims_pick_the_strongest_baseline_per_metric_and_need_the_interval_abo
     assert "convex-hull centre points: **does not hold** (11 vs 28 Good" in lines[3]
     evals["lacnet"] = report(visible_full - 10, rng.uniform(0, 10, 200))
     assert all("**does not hold**" in line for line in claims(evals, grasps)[:2])
+
+
+def test_chain_claims_state_table_iii_and_the_paired_grasp_test():
+    rng = np.random.default_rng(1)
+    gt = {"lacnet": report(rng.uniform(70, 90, 50), rng.uniform(30, 50, 50))}
+    detected = {"lacnet": report(rng.uniform(40, 60, 50), rng.uniform(10, 30, 50))}
+    targets = {"chain": grasp(["Good"] * 20 + ["Wrong object"] * 5), "detected-visible": grasp(["Poor"] * 25),
+               "truth": grasp(["Good"] * 25)}
+    full, occ, grasping = chain_claims(gt, detected, targets)
+    assert "higher mIoU full than detected ones (Table III's trend): **holds**" in full
+    assert "**holds**" in occ
+    assert "visible centre of the same detections: **holds** (20 vs 0 Good of 25 trials" in grasping
+    assert "ground truth 25" in grasping
+    full, occ, _ = chain_claims(detected, gt, targets)
+    assert "**does not hold**" in full and "**does not hold**" in occ

@@ -108,6 +108,42 @@ def test_predict_command_writes_the_mask_and_an_overlay(run, tmp_path, capsys):
     assert ((written > 0) == expected).mean() > 0.999
 
 
+def test_predict_completes_the_detection_a_text_target_names(run, tmp_path, capsys):
+    from evaluation import Detections, write_detections
+    from grasp.targets import detection_names
+    from manifests.frame import read_frame
+    manifest, ckpt = run
+    sample = manifests.load(manifest, "val")[1]
+    paths = write_frame(tmp_path, sample, 0)
+    keep = np.flatnonzero(sample.visible_areas > 0)
+    categories = [f"class{k}" for k in range(len(keep))]
+    found = Detections(sample.visible_masks[keep], categories, np.linspace(0.9, 0.6, len(keep)))
+    det = tmp_path / "rgb.npz"                       # the frame's key is the colour file's stem
+    write_detections(det, {"rgb": found})
+    frame = read_frame(paths["rgb"], paths["depth"], 1e-3)
+    j = int(np.argmax(sample.visible_areas[keep]))
+    colour, category = detection_names(found, frame)[j]
+    out = tmp_path / "amodal.png"
+
+    def predict(*extra):
+        return main(["predict", "--checkpoint", str(ckpt), "--rgb", str(paths["rgb"]), "--depth",
+                     str(paths["depth"]), "--visible", str(det), "--out", str(out), *extra])
+
+    assert predict("--target", f"{colour} {category}") == 0
+    assert f"completed the {colour} {category} found by {det}" in capsys.readouterr().out
+    same = manifests.Sample(rgb=frame.rgb, depth=frame.depth, visible_masks=found.masks[j:j + 1],
+                            amodal_masks=found.masks[j:j + 1])
+    expected = load_predictor(str(ckpt))(same, same.visible_masks)[0]
+    assert ((cv2.imread(str(out), cv2.IMREAD_UNCHANGED) > 0) == expected).all()
+    assert predict() == 2
+    assert f"{len(keep)} objects detected" in capsys.readouterr().err
+    other = next(c for c in ("red", "green", "blue", "black") if c != colour)
+    assert predict("--target", f"{other} {category}") == 2
+    assert "target not found among the detections" in capsys.readouterr().err
+    assert predict("--target", "shiny spoon") == 2
+    assert "'shiny' is not a colour" in capsys.readouterr().err
+
+
 def test_bad_input_gives_one_line_errors(run, tmp_path, capsys):
     manifest, ckpt = run
     sample = manifests.load(manifest, "val")[0]

@@ -1,0 +1,87 @@
+"""The demo's raw-frame chain: a segmenter trained on the training scenes finds the visible
+masks that LAC-Net completes, and a "[colour] [category]" text names the object to grasp.
+
+Output tree under the demo's ``out``::
+
+    segment/                      the segmenter's training run (checkpoint.pt, metrics.jsonl)
+    segment/heldout-detections.npz  its detections on the held-out scenes (a detections file)
+    eval/detected-<method>.json   evaluation reports fed the detected visible masks
+    grasp/target-<source>.json    text-target replays (``--target each``) on the held-out scenes
+
+Every report is reused when present, as the other stages' are.
+"""
+from __future__ import annotations
+
+import functools
+import logging
+from dataclasses import dataclass
+from pathlib import Path
+
+log = logging.getLogger(__name__)
+
+# text-target grasp sources: (masks, visible source) with the detections or the ground truth
+CHAIN = "chain"            # segmenter -> LAC-Net -> amodal centre
+DETECTED_VISIBLE = "detected-visible"  # segmenter -> visible centre
+TRUTH = "truth"            # ground-truth visible masks -> ground-truth amodal centre
+
+
+@dataclass(frozen=True)
+class ChainPlan:
+    """Sizes of the raw-frame stage: segmenter steps and batch (None: the ``cpu-small`` preset's,
+    sized for the demo's scenes), and text-target trials per grasp source."""
+
+    segment_steps: int | None
+    segment_batch: int | None
+    target_trials: int
+
+
+FULL_CHAIN = ChainPlan(segment_steps=None, segment_batch=None, target_trials=30)
+QUICK_CHAIN = ChainPlan(segment_steps=2, segment_batch=2, target_trials=2)
+
+
+def train_segmenter(out: Path, manifest: Path, plan: ChainPlan, *, seed: int) -> Path:
+    """Train the ``cpu-small`` segmenter on ``manifest`` in a process of its own (resumes a killed
+    run); returns its checkpoint."""
+    from amodal.demo import in_stage_process
+    from lacnet.train import read_log
+    from segment.train import TrainConfig, train
+    checkpoint = out / "checkpoint.pt"
+    config = TrainConfig.from_preset("cpu-small", manifest=str(manifest), out=str(out), steps=plan.segment_steps,
+                                     batch_size=plan.segment_batch, seed=seed, split=None)
+    done = max((r["step"] for r in read_log(out / "metrics.jsonl", config.steps)), default=0)
+    if done < config.steps or not checkpoint.exists():
+        in_stage_process(functools.partial(train, resume=checkpoint.exists()), config)
+    return checkpoint
+
+
+def detections_file(segmenter: Path, heldout: Path) -> Path:
+    """The segmenter's detections on the held-out scenes, computed once."""
+    from segment.predict import predict_manifest
+    path = segmenter.parent / "heldout-detections.npz"
+    return path if path.exists() else predict_manifest(segmenter, heldout, path)
+
+
+def run_chain(out: Path, *, heldout: Path, lacnet: Path, segmenter: Path, plan: ChainPlan) -> dict:
+    """Evaluation with detected visible masks and text-target grasps; ``{"detected": {method:
+    report}, "targets": {source: replay report}}``."""
+    from amodal.demo import cached
+    from amodal.predictors import resolve
+    from evaluation import GROUND_TRUTH, DetectionsFile, evaluate
+    from evaluation.detections import ground_truth
+    from grasp import ReplayConfig, replay
+    found = detections_file(segmenter, heldout)
+    methods = {"visible": "visible", "convex-hull": "convex-hull", "lacnet": str(lacnet)}
+    detected = {name: cached(out / f"eval/detected-{name}.json",
+                             lambda m=method: evaluate(heldout, resolve(m), visible=DetectionsFile(found), name=m,
+                                                       visible_name=f"segmenter:{segmenter}"))
+                for name, method in methods.items()}
+    config = ReplayConfig(target="each", scene="multi", trials=plan.target_trials)
+    sources = {CHAIN: (str(lacnet), True), DETECTED_VISIBLE: ("visible", True), TRUTH: (GROUND_TRUTH, False)}
+    targets = {}
+    for name, (masks, detected_masks) in sources.items():
+        def compute(masks=masks, detected_masks=detected_masks):
+            visible = DetectionsFile(found) if detected_masks else ground_truth
+            return replay(heldout, resolve(masks), config, name=masks, visible=visible,
+                          visible_name=f"segmenter:{segmenter}" if detected_masks else None)
+        targets[name] = cached(out / f"grasp/target-{name}.json", compute)
+    return {"detected": detected, "targets": targets}

@@ -1,0 +1,76 @@
+"""The raw-frame chain's part of the demo report: the segmenter's visible-mask quality, amodal
+scores with ground-truth vs detected visible masks (the paper's Table III comparison), and the
+text-target grasp table with its paired test."""
+from __future__ import annotations
+
+from amodal.raw_frames import CHAIN, DETECTED_VISIBLE, TRUTH
+from amodal.report import EVAL_NAMES, _pct
+from evaluation.compare import paired, sign_test
+
+TARGET_NAMES = {CHAIN: "segmenter -> LAC-Net amodal centre", DETECTED_VISIBLE: "segmenter -> visible centre",
+                TRUTH: "ground truth (visible masks, amodal centre)"}
+TARGET_OUTCOMES = ("Good", "Poor", "Fail", "Wrong object")
+
+
+def visible_quality(report: dict) -> str:
+    """The fed (detected) visible masks scored against the ground truth's, one table row."""
+    v, d = report["scene"]["visible"], report["detections"]
+    return ("| overlap P | overlap R | overlap F | boundary F | F@.75 | detections | matched | missed | false |\n"
+            "|---|---|---|---|---|---|---|---|---|\n"
+            f"| {_pct(v['overlap_p'])} | {_pct(v['overlap_r'])} | {_pct(v['overlap_f'])} | {_pct(v['boundary_f'])} | "
+            f"{_pct(v['f75'])} | {d['detected']} | {d['matched']} | {d['missed']} | {d['false']} |\n")
+
+
+def table_iii(gt_evals: dict[str, dict], detected: dict[str, dict]) -> str:
+    """mIoU and amodal F@.75 of each method fed ground-truth vs detected visible masks."""
+    lines = ["| method | visible masks | mIoU full | mIoU occ | amodal overlap F | amodal F@.75 |",
+             "|---|---|---|---|---|---|"]
+    for name in detected:
+        for label, r in (("ground truth", gt_evals[name]), ("segmenter", detected[name])):
+            inst, amodal = r["instance"], r["scene"]["amodal"]
+            lines.append(f"| {EVAL_NAMES.get(name, name)} | {label} | {_pct(inst['miou_full'])} | "
+                         f"{_pct(inst['miou_occ'])} | {_pct(amodal['overlap_f'])} | {_pct(amodal['f75'])} |")
+    return "\n".join(lines) + "\n"
+
+
+def target_table(targets: dict[str, dict]) -> str:
+    """Good / Poor / Fail / Wrong object totals of each text-target grasp source."""
+    lines = ["| grasp points | " + " | ".join(TARGET_OUTCOMES) + " | trials |", "|---" * 6 + "|"]
+    for name, r in targets.items():
+        t = r["table"]["total"]
+        lines.append(f"| {TARGET_NAMES.get(name, name)} | " + " | ".join(str(t[o]) for o in TARGET_OUTCOMES)
+                     + f" | {sum(t.values())} |")
+    return "\n".join(lines) + "\n"
+
+
+def chain_claims(gt_evals: dict[str, dict], detected: dict[str, dict], targets: dict[str, dict]) -> list[str]:
+    """Table III's trend and the chain-vs-visible-centre grasp claim, each with its numbers."""
+    out = []
+    for key, label in (("miou_full", "mIoU full"), ("miou_occ", "mIoU occ")):
+        gt, found = gt_evals["lacnet"]["instance"][key], detected["lacnet"]["instance"][key]
+        holds = gt is not None and found is not None and gt > found
+        out.append(f"- Ground-truth visible masks give LAC-Net a higher {label} than detected ones (Table III's "
+                   f"trend): **{'holds' if holds else 'does not hold'}** ({_pct(gt)} vs {_pct(found)})")
+    chain, base = targets[CHAIN], targets[DETECTED_VISIBLE]
+    x, y = paired(chain["trials"], base["trials"], "outcome")
+    wins, losses, p = sign_test(x == "Good", y == "Good")
+    good = {k: r["table"]["total"]["Good"] for k, r in targets.items()}
+    ahead = good[CHAIN] > good[DETECTED_VISIBLE]
+    verdict = "does not hold" if not ahead else ("holds" if p < 0.05 else "not shown (p >= 0.05)")
+    out.append(f"- From raw frames, LAC-Net's amodal centre gets more Good grasps of the named target than the "
+               f"visible centre of the same detections: **{verdict}** ({good[CHAIN]} vs {good[DETECTED_VISIBLE]} "
+               f"Good of {len(x)} trials; chain alone Good {wins}, visible centre alone {losses}, sign test "
+               f"p = {p:.3g}; ground truth {good[TRUTH]})")
+    return out
+
+
+def chain_section(gt_evals: dict[str, dict], chain: dict) -> list[str]:
+    """The report lines of the raw-frame chain."""
+    detected, targets = chain["detected"], chain["targets"]
+    return ["## From raw frames: segmenter -> LAC-Net -> grasp", "",
+            "Visible masks found by the segmenter on the held-out scenes, scored against the ground truth's "
+            "(per-image protocol):", "", visible_quality(detected["lacnet"]),
+            "Amodal scores fed ground-truth vs detected visible masks (missed instances score 0):", "",
+            table_iii(gt_evals, detected),
+            "Text-target grasps (`--target each`: every uniquely nameable object of each held-out scene):", "",
+            target_table(targets), *chain_claims(gt_evals, detected, targets), ""]

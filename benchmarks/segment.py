@@ -1,0 +1,99 @@
+"""Segmenter throughput: training samples/s and inference ms per 640x480 frame, per preset.
+
+    python -m benchmarks.segment [--images 8] [--steps 3] [--frames 4] [--cpu-resnet50]
+
+On synthetic 640x480 scenes (tests/lacnet_fixtures.py) it prints, for each preset practical on
+the device, (1) training images/s of ``segment.train.Trainer`` steps (forward, backward, AdamW;
+float32), timed after one warm-up step with the batches already loaded, at the preset's batch
+size (resnet50-fpn on the CPU: ``--resnet50-batch``), and (2) inference ms per frame of
+``segment.predict.Segmenter`` (the model resizes each frame to the preset's ``min_size`` /
+``max_size`` and pastes masks back at 640x480). On the CPU only cpu-small runs unless
+``--cpu-resnet50`` (minutes per step); on CUDA, when available, both presets run.
+"""
+from __future__ import annotations
+
+import argparse
+import os
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+import torch
+from torch.utils.data import DataLoader
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests"))
+from lacnet_fixtures import write_synthetic  # noqa: E402
+
+import manifests  # noqa: E402
+from segment.data import collate  # noqa: E402
+from segment.predict import Segmenter  # noqa: E402
+from segment.presets import PRESETS  # noqa: E402
+from segment.train import TrainConfig, Trainer  # noqa: E402
+
+
+def train_rate(manifest: Path, preset: str, batch: int, steps: int, out: Path, device: str) -> tuple[float, Trainer]:
+    """Images/s of ``steps`` training steps of ``preset`` with ``batch`` images a step."""
+    config = TrainConfig.from_preset(preset, manifest=str(manifest), out=str(out / f"{preset}-{device}"),
+                                     batch_size=batch, num_workers=0, device=device)
+    trainer = Trainer(config, resume=False)
+    loaded = list(DataLoader(trainer.data, batch_sampler=trainer.batches, collate_fn=collate))
+    trainer.train_step(*loaded[0])
+    sync(device)
+    start = time.perf_counter()
+    for i in range(steps):
+        trainer.train_step(*loaded[(i + 1) % len(loaded)])
+    sync(device)
+    return steps * batch / (time.perf_counter() - start), trainer
+
+
+def inference_ms(trainer: Trainer, manifest: Path, frames: int, device: str) -> float:
+    """Mean ms per frame of the trained model run as a Segmenter (threshold 0.5), after a warm-up."""
+    segmenter = Segmenter(trainer.model, classes=trainer.data.classes, input=trainer.config.input, device=device)
+    samples = [s for _, s in zip(range(frames + 1), iter_samples(manifest))]
+    segmenter(samples[0])
+    sync(device)
+    start = time.perf_counter()
+    for sample in samples[1:]:
+        segmenter(sample)
+    sync(device)
+    return 1000 * (time.perf_counter() - start) / (len(samples) - 1)
+
+
+def iter_samples(manifest: Path):
+    ds = manifests.load(manifest)
+    for i in range(len(ds)):
+        yield ds[i]
+
+
+def sync(device: str) -> None:
+    if device == "cuda":
+        torch.cuda.synchronize()
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--images", type=int, default=8, help="synthetic 640x480 scenes")
+    parser.add_argument("--steps", type=int, default=3, help="timed training steps per preset")
+    parser.add_argument("--frames", type=int, default=4, help="timed inference frames per preset")
+    parser.add_argument("--resnet50-batch", type=int, default=2, help="resnet50-fpn's batch on the CPU")
+    parser.add_argument("--cpu-resnet50", action="store_true", help="also time resnet50-fpn on the CPU")
+    args = parser.parse_args()
+    devices = ["cpu"] + (["cuda"] if torch.cuda.is_available() else [])
+    with tempfile.TemporaryDirectory() as tmp:
+        manifest = write_synthetic(Path(tmp) / "data", images=args.images, height=480, width=640)
+        print(f"torch {torch.__version__}, {torch.get_num_threads()} threads, {args.images} synthetic 640x480 "
+              f"scenes, load average {os.getloadavg()[0]:.1f} (other jobs on the machine slow every figure)")
+        for device in devices:
+            for name, preset in PRESETS.items():
+                if device == "cpu" and name == "resnet50-fpn" and not args.cpu_resnet50:
+                    continue
+                batch = args.resnet50_batch if device == "cpu" and name == "resnet50-fpn" else preset.batch_size
+                rate, trainer = train_rate(manifest, name, min(batch, args.images), args.steps, Path(tmp), device)
+                ms = inference_ms(trainer, manifest, args.frames, device)
+                print(f"{device:4s} {name:12s} {preset.backbone} {preset.min_size}:{preset.max_size}px batch "
+                      f"{batch:2d}: train {rate:6.2f} images/s, inference {ms:7.1f} ms per 640x480 frame")
+
+
+if __name__ == "__main__":
+    main()
