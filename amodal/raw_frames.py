@@ -35,7 +35,9 @@ class ChainPlan:
     target_trials: int
 
 
-FULL_CHAIN = ChainPlan(segment_steps=None, segment_batch=None, target_trials=30)
+# 1,200 steps of batch 2 (7.5 epochs of the 320 training images) take about 5 minutes on two
+# cores: the stage's budget; the preset's 450 steps found visible masks with F@.75 34 % here
+FULL_CHAIN = ChainPlan(segment_steps=1200, segment_batch=None, target_trials=30)
 QUICK_CHAIN = ChainPlan(segment_steps=2, segment_batch=2, target_trials=2)
 
 

@@ -56,17 +56,29 @@ def save(path: str | os.PathLike, *, config: dict, step: int, model: dict, backb
         torch.save(payload, tmp)
 
 
-def load(path: str | os.PathLike) -> dict[str, Any]:
-    """Read and check a checkpoint; InputError naming ``path`` when missing, corrupt or foreign."""
+def first_line(exc: BaseException) -> str:
+    """The message's first informative line (torch's state-dict errors put theirs second)."""
+    lines = [line.strip() for line in str(exc).splitlines() if line.strip()] or [type(exc).__name__]
+    return lines[1] if len(lines) > 1 and lines[0].startswith("Error(s) in loading") else lines[0]
+
+
+def read_payload(path: str | os.PathLike, *, name: str, version: int, what: str) -> dict[str, Any]:
+    """A torch checkpoint file's payload, checked to be ``what`` (format ``name``, ``version``);
+    InputError naming ``path`` when missing, corrupt or foreign. Shared by every model's checkpoints."""
     path = Path(path)
     if not path.is_file():
         raise InputError(f"{path}: no such checkpoint")
     try:
         payload = torch.load(path, map_location="cpu", weights_only=True)
     except (OSError, RuntimeError, EOFError, ValueError, TypeError, pickle.UnpicklingError) as exc:
-        reason = (str(exc).splitlines() or [type(exc).__name__])[0]
-        raise InputError(f"{path}: not a readable checkpoint ({reason})") from None
-    check_format(payload, path, name=CHECKPOINT_FORMAT, version=CHECKPOINT_VERSION, what="a LAC-Net checkpoint")
+        raise InputError(f"{path}: not a readable checkpoint ({first_line(exc)})") from None
+    check_format(payload, path, name=name, version=version, what=what)
+    return payload
+
+
+def load(path: str | os.PathLike) -> dict[str, Any]:
+    """Read and check a checkpoint; InputError naming ``path`` when missing, corrupt or foreign."""
+    payload = read_payload(path, name=CHECKPOINT_FORMAT, version=CHECKPOINT_VERSION, what="a LAC-Net checkpoint")
     missing = [k for k in MODEL_FIELDS if k not in payload["config"]]
     if missing:
         raise InputError(f"{path}: checkpoint config lacks {', '.join(missing)}")

@@ -18,16 +18,14 @@ Contents (a dict)::
 from __future__ import annotations
 
 import os
-import pickle
-from pathlib import Path
 from typing import Any
 
 import torch
 from torchvision.models.detection import MaskRCNN
 
-from lacnet.checkpoint import config_hash
+from lacnet.checkpoint import config_hash, first_line, read_payload
 from manifests import atomic
-from manifests.errors import InputError, check_format
+from manifests.errors import InputError
 from segment.model import build_model, schedule_of
 
 CHECKPOINT_FORMAT = "segmenter-checkpoint"
@@ -45,22 +43,9 @@ def save(path: str | os.PathLike, *, config: dict, classes: list[str], step: int
         torch.save(payload, tmp)
 
 
-def _first_line(exc: BaseException) -> str:
-    """The message's first informative line (torch's state-dict errors put theirs second)."""
-    lines = [line.strip() for line in str(exc).splitlines() if line.strip()] or [type(exc).__name__]
-    return lines[1] if len(lines) > 1 and lines[0].startswith("Error(s) in loading") else lines[0]
-
-
 def load(path: str | os.PathLike) -> dict[str, Any]:
     """Read and check a checkpoint; InputError naming ``path`` when missing, corrupt or foreign."""
-    path = Path(path)
-    if not path.is_file():
-        raise InputError(f"{path}: no such checkpoint")
-    try:
-        payload = torch.load(path, map_location="cpu", weights_only=True)
-    except (OSError, RuntimeError, EOFError, ValueError, TypeError, pickle.UnpicklingError) as exc:
-        raise InputError(f"{path}: not a readable checkpoint ({_first_line(exc)})") from None
-    check_format(payload, path, name=CHECKPOINT_FORMAT, version=CHECKPOINT_VERSION, what="a segmenter checkpoint")
+    payload = read_payload(path, name=CHECKPOINT_FORMAT, version=CHECKPOINT_VERSION, what="a segmenter checkpoint")
     missing = [k for k in ("config", "classes", "backbone_init", "step", "model") if k not in payload]
     if missing:
         raise InputError(f"{path}: segmenter checkpoint lacks {', '.join(missing)}")
@@ -78,5 +63,5 @@ def load_model(path: str | os.PathLike) -> tuple[MaskRCNN, dict[str, Any]]:
                             frozen_norm=payload["backbone_init"] != RANDOM_INIT)
         model.load_state_dict(payload["model"])
     except (ValueError, RuntimeError, KeyError, TypeError) as exc:
-        raise InputError(f"{path}: checkpoint does not fit its model config ({_first_line(exc)})") from None
+        raise InputError(f"{path}: checkpoint does not fit its model config ({first_line(exc)})") from None
     return model, payload

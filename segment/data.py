@@ -99,6 +99,7 @@ class VisibleInstances(Dataset):
         self.input, self.augment, self.seed, self.epoch = input, augment, seed, 0
 
     def set_epoch(self, epoch: int) -> None:
+        """Draw the flips of ``epoch`` from now on."""
         self.epoch = epoch
 
     def __len__(self) -> int:

@@ -3,12 +3,14 @@ downloaded weights, for RGB-D (4 channels, as UOAIS-Net) or RGB input.
 
 ``model(images)`` / ``model(images, targets)`` follow torchvision's detection API: ``images`` a
 list of (C, H, W) float32 tensors, C = 4 for ``rgbd`` (R, G, B in 0..1, then depth mapped to
-0..1 by ``segment.data``: metres clipped to [0.25, 1.5] m, 0 = 0.25 m) or 3 for ``rgb``. The
+0..1 by ``segment.data``: holes inpainted, metres clipped to [0.25, 1.5] m) or 3 for ``rgb``. The
 model's own transform normalises each channel with :func:`input_stats` (ImageNet mean / std
 for RGB, 0.5 / 0.5 for depth, so depth reaches the network in [-1, 1]) and resizes to the
 schedule's ``min_size`` / ``max_size``. Classes: index 0 is the background, 1..C the
 manifest's categories in the order the checkpoint records. With the schedule's
 ``shared_heads`` the box, mask and score heads are shared by all categories (``segment.heads``).
+The backbone is a torchvision ResNet, optionally narrowed (the schedule's ``backbone_width``
+channels at layer1 instead of 64; ImageNet weights fit only 64), with an FPN on layers 1-4.
 
 Normalisation layers: trainable ``BatchNorm2d`` when the backbone starts from random weights;
 ``FrozenBatchNorm2d`` (ImageNet statistics kept) when it starts from ``--backbone-weights``,
