@@ -1,7 +1,7 @@
 """Named training presets: the paper's schedule and a small one that trains on two CPU cores."""
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import asdict, dataclass
 
 from manifests.errors import InputError
 
@@ -74,3 +74,11 @@ def get_preset(name: str) -> Preset:
     if name not in PRESETS:
         raise InputError(f"preset {name!r}: expected one of {', '.join(PRESETS)}")
     return PRESETS[name]
+
+
+def preset_values(preset: object, overrides: dict) -> dict:
+    """A preset dataclass's fields (its ``name`` left out) with the ``overrides`` that are not
+    None applied: what a run's config starts from (LAC-Net's and the segmenter's)."""
+    values = {k: v for k, v in asdict(preset).items() if k != "name"}
+    values.update({k: v for k, v in overrides.items() if v is not None})
+    return values

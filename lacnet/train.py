@@ -41,7 +41,7 @@ from lacnet import checkpoint
 from lacnet.data import ImageGroupedSampler, InstanceCrops
 from lacnet.model import UPSAMPLES, LACNet
 from lacnet.predict import CheckpointPredictor
-from lacnet.presets import Schedule, get_preset
+from lacnet.presets import Schedule, get_preset, preset_values
 
 log = logging.getLogger(__name__)
 
@@ -73,9 +73,8 @@ class TrainConfig(Schedule):
     @classmethod
     def from_preset(cls, name: str, *, manifest: str, out: str, **overrides) -> "TrainConfig":
         """The preset's values with ``overrides`` (``None`` values keep the preset's)."""
-        values = {k: v for k, v in asdict(get_preset(name)).items() if k != "name"}
-        values.update({k: v for k, v in overrides.items() if v is not None})
-        return cls(manifest=str(manifest), out=str(out), preset=name, **values)
+        return cls(manifest=str(manifest), out=str(out), preset=name,
+                   **preset_values(get_preset(name), overrides))
 
 
 @dataclass

@@ -25,6 +25,7 @@ from torch.utils.data import DataLoader
 
 import manifests
 from lacnet.checkpoint import config_hash, rng_state, set_rng_state
+from lacnet.presets import preset_values
 from lacnet.train import read_log, warmup_linear
 from manifests import atomic
 from manifests.errors import ConfigError, InputError
@@ -62,8 +63,7 @@ class TrainConfig(Schedule):
     @classmethod
     def from_preset(cls, name: str, *, manifest: str, out: str, **overrides) -> "TrainConfig":
         """The preset's values with ``overrides`` (``None`` values keep the preset's)."""
-        values = {k: v for k, v in asdict(get_preset(name)).items() if k != "name"}
-        values.update({k: v for k, v in overrides.items() if v is not None})
+        values = preset_values(get_preset(name), overrides)
         values["anchor_sizes"] = tuple(values["anchor_sizes"])
         return cls(manifest=str(manifest), out=str(out), preset=name, **values)
 
