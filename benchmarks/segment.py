@@ -8,7 +8,9 @@ float32), timed after one warm-up step with the batches already loaded, at the p
 size (resnet50-fpn on the CPU: ``--resnet50-batch``), and (2) inference ms per frame of
 ``segment.predict.Segmenter`` (the model resizes each frame to the preset's ``min_size`` /
 ``max_size`` and pastes masks back at 640x480). On the CPU only cpu-small runs unless
-``--cpu-resnet50`` (minutes per step); on CUDA, when available, both presets run.
+``--cpu-resnet50`` (minutes per step); on CUDA, when available, both presets run. Beside other
+jobs on a 2-core machine, compare with ``OMP_NUM_THREADS=1``: two OpenMP threads on busy cores
+are several times slower than one.
 """
 from __future__ import annotations
 

@@ -77,16 +77,20 @@ RESNET50_FPN = Preset(
     checkpoint_every=1_000, log_every=20, val_every=2_000, val_images=100, num_workers=4)
 
 # Sized by measurement on the project's 2-core machine for the demo's 320x240 foam scenes (160
-# scenes x 2 views): a ResNet-18 at half torchvision's width with a 32-channel FPN, images at
-# 192x256, shared heads, batch 2. Fewer pixels and narrower layers let it see more images in
-# the same minutes, which mattered more than model size (benchmarks/segment.py prints the rate).
+# scenes x 2 views, 14 classes): a ResNet-18 at half torchvision's width with a 32-channel FPN,
+# images at 192x256, shared heads, batch 2. Fewer pixels and narrower layers let it see more
+# images in the same minutes, which mattered more than model size. With the cores free a step
+# takes about 0.22 s (9 images/s), so the 900 steps take about 3.5 minutes; beside other jobs
+# run it with OMP_NUM_THREADS=1 (about 6.5 images/s; two OpenMP threads on busy cores are
+# several times slower). Held-out visible-mask F@.75 of the demo's data: about 40 % at score
+# 0.5, 48 % at 0.3 (benchmarks/segment.py prints the rates).
 CPU_SMALL = Preset(
     name="cpu-small", backbone="resnet18", backbone_width=32, fpn_channels=32, anchor_sizes=(16, 32, 64, 128, 256),
     box_head_dim=256, mask_head_channels=32, shared_heads=True, min_size=192, max_size=256,
     rpn_pre_nms_train=300, rpn_post_nms_train=150, rpn_pre_nms_test=300, rpn_post_nms_test=100,
     rpn_batch_per_image=128, box_batch_per_image=64, detections_per_image=30,
-    batch_size=2, steps=450, lr=2e-3, weight_decay=1e-4, warmup_steps=30, grad_clip=10.0,
-    checkpoint_every=50, log_every=10, val_every=1_000, val_images=24, num_workers=0)
+    batch_size=2, steps=900, lr=2e-3, weight_decay=1e-4, warmup_steps=30, grad_clip=10.0,
+    checkpoint_every=100, log_every=10, val_every=1_000, val_images=24, num_workers=0)
 
 PRESETS = {p.name: p for p in (CPU_SMALL, RESNET50_FPN)}
 

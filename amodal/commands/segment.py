@@ -42,7 +42,7 @@ def add_train(commands: argparse._SubParsersAction) -> None:
     parser.add_argument("--out", required=True, help="run folder (RUN)")
     parser.add_argument("--preset", default="cpu-small", choices=["cpu-small", "resnet50-fpn"],
                         help="model size and schedule: cpu-small (narrow ResNet-18-FPN sized to train in "
-                             "minutes on two CPU cores at 240x320) or resnet50-fpn (torchvision's "
+                             "minutes on two CPU cores at 192x256) or resnet50-fpn (torchvision's "
                              "ResNet-50-FPN layout at 800 px, for GPUs) (default: cpu-small)")
     parser.add_argument("--input", default="rgbd", choices=["rgbd", "rgb"],
                         help="rgbd: colour plus depth as a fourth channel, as UOAIS-Net; rgb: colour "
@@ -51,7 +51,7 @@ def add_train(commands: argparse._SubParsersAction) -> None:
     parser.add_argument("--batch-size", type=int, default=None, help="images per step (default: the preset's)")
     parser.add_argument("--size", type=size_pair, default=None, metavar="SHORT[:LONG]",
                         help="resize images so the short side is SHORT pixels unless the long side "
-                             "would pass LONG (default: the preset's, cpu-small 240:320)")
+                             "would pass LONG (default: the preset's, cpu-small 192:256)")
     parser.add_argument("--lr", type=float, default=None, help="peak AdamW learning rate (default: the preset's)")
     parser.add_argument("--warmup-steps", type=int, default=None, help="linear warm-up steps (default: the preset's)")
     parser.add_argument("--checkpoint-every", type=int, default=None,
