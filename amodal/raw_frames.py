@@ -36,7 +36,7 @@ class ChainPlan:
 
 
 # 1,200 steps of batch 2 (7.5 epochs of the 320 training images) take about 5 minutes on two
-# cores: the stage's budget; the preset's 450 steps found visible masks with F@.75 34 % here
+# free cores, the stage's budget (450 steps found visible masks with F@.75 34 % here, 1,200 43 %)
 FULL_CHAIN = ChainPlan(segment_steps=1200, segment_batch=None, target_trials=30)
 QUICK_CHAIN = ChainPlan(segment_steps=2, segment_batch=2, target_trials=2)
 
