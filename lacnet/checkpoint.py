@@ -62,6 +62,22 @@ def first_line(exc: BaseException) -> str:
     return lines[1] if len(lines) > 1 and lines[0].startswith("Error(s) in loading") else lines[0]
 
 
+def restore_training(payload: dict[str, Any], path: str | os.PathLike, cfg_dict: dict, model: torch.nn.Module,
+                     optimizer: torch.optim.Optimizer, scheduler: Any) -> dict[str, Any]:
+    """Resume a run from ``payload`` (read from ``path``): refuse one written with another config,
+    then load the model, optimiser, schedule and RNG state; returns its ``train_state`` for the
+    trainer's own parts. Shared by every model's trainer."""
+    if payload["config_hash"] != config_hash(cfg_dict):
+        raise InputError(f"{path}: was written with another config; resume with "
+                         "the same options (see config.json)")
+    model.load_state_dict(payload["model"])
+    state = payload["train_state"]
+    optimizer.load_state_dict(state["optimizer"])
+    scheduler.load_state_dict(state["scheduler"])
+    set_rng_state(state["rng"])
+    return state
+
+
 def read_payload(path: str | os.PathLike, *, name: str, version: int, what: str) -> dict[str, Any]:
     """A torch checkpoint file's payload, checked to be ``what`` (format ``name``, ``version``);
     InputError naming ``path`` when missing, corrupt or foreign. Shared by every model's checkpoints."""

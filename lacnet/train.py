@@ -279,15 +279,8 @@ class Trainer:
     def restore(self) -> None:
         """Load model, optimiser, schedule, RNG, log window and position from the checkpoint."""
         payload = checkpoint.load(self.ckpt_path)
-        if payload["config_hash"] != checkpoint.config_hash(self.cfg_dict):
-            raise InputError(f"{self.ckpt_path}: was written with another config; resume with "
-                             "the same options (see config.json)")
-        self.model.load_state_dict(payload["model"])
-        state = payload["train_state"]
-        self.opt.load_state_dict(state["optimizer"])
-        self.sched.load_state_dict(state["scheduler"])
+        state = checkpoint.restore_training(payload, self.ckpt_path, self.cfg_dict, self.model, self.opt, self.sched)
         self.scaler.load_state_dict(state["scaler"])
-        checkpoint.set_rng_state(state["rng"])
         self.window = LogWindow(**state["log_window"])
         self.step, self.backbone_init = payload["step"], payload["backbone_init"]
         self.records = read_log(self.log_path, self.step)

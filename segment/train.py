@@ -24,7 +24,7 @@ import torch
 from torch.utils.data import DataLoader
 
 import manifests
-from lacnet.checkpoint import config_hash, rng_state, set_rng_state
+from lacnet.checkpoint import restore_training, rng_state
 from lacnet.presets import preset_values
 from lacnet.train import read_log, warmup_linear
 from manifests import atomic
@@ -149,14 +149,7 @@ class Trainer:
 
     def restore(self, payload: dict) -> None:
         """Load model, optimiser, schedule, RNG, log window and position from the checkpoint."""
-        if payload["config_hash"] != config_hash(self.cfg_dict):
-            raise InputError(f"{self.ckpt_path}: was written with another config; resume with "
-                             "the same options (see config.json)")
-        self.model.load_state_dict(payload["model"])
-        state = payload["train_state"]
-        self.opt.load_state_dict(state["optimizer"])
-        self.sched.load_state_dict(state["scheduler"])
-        set_rng_state(state["rng"])
+        state = restore_training(payload, self.ckpt_path, self.cfg_dict, self.model, self.opt, self.sched)
         self.window = LogWindow(**state["log_window"])
         self.step, self.backbone_init = payload["step"], payload["backbone_init"]
         self.records = read_log(self.log_path, self.step)
