@@ -204,11 +204,12 @@ def write_report(out: Path, *, plan, quick: bool, heldout: Path, checkpoint: Pat
     overlay_figure(heldout, checkpoint, figures / "samples.png")
     loss_figure(checkpoint.parent / "metrics.jsonl", figures / "loss.png")
     grasp_figure(grasps, figures / "grasps.png")
+    pools = pool_table(evals)
     lines = [f"# amodal demo{' (--quick)' if quick else ''}", "",
              "## Settings", "", plan_table(plan),
              "## Held-out evaluation (ground-truth visible masks)", "", eval_table(evals),
-             *(["Seen and unseen object instances (unseen: meshes no training scene has):", "", pool_table(evals)]
-               if pool_table(evals) else []),
+             *(["Seen and unseen object instances (unseen: meshes no training scene has):", "", pools]
+               if pools else []),
              "## Grasp replay (single-object foam scenes)", "", grasp_table(grasps),
              "## The paper's claims at this scale", "", *claims(evals, grasps), "",
              *(chain_section(evals, chain) if chain is not None else []),
