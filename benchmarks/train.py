@@ -5,9 +5,11 @@
 On synthetic 640x480 scenes (tests/lacnet_fixtures.py) it prints samples/s of
 (1) the loader alone: ``InstanceCrops`` + ``ImageGroupedSampler`` through a ``DataLoader`` in
 this process (0 workers, so one core), at each preset's crop size, and
-(2) training steps (forward, backward, AdamW; channels-last; fp32 on CPU) through
-``lacnet.train.Trainer``, timed after one warm-up step, and the ratio loader / step, which
-should be at least 3. The paper preset's batch of 32 takes minutes per step on a CPU, so it is
+(2) training steps (forward, backward, AdamW; channels-last) through ``lacnet.train.Trainer``,
+timed after one warm-up step, in float32 and with mixed precision (bf16 autocast where the CPU
+has native bf16, ``lacnet.train.amp_settings``; else the two rows are both float32), with the
+ratio of the two, and the ratio loader / step, which should be at least 3. The paper preset's
+batch of 32 takes minutes per step on a CPU, so it is
 measured with a smaller batch (``--paper-batch``); samples/s hardly depends on it on a CPU.
 """
 from __future__ import annotations
@@ -27,7 +29,7 @@ from lacnet_fixtures import write_synthetic  # noqa: E402
 
 from lacnet.data import ImageGroupedSampler, InstanceCrops  # noqa: E402
 from lacnet.presets import PRESETS  # noqa: E402
-from lacnet.train import Ranks, TrainConfig, Trainer  # noqa: E402
+from lacnet.train import Ranks, TrainConfig, Trainer, amp_settings  # noqa: E402
 
 
 def loader_rate(manifest: Path, size: int, batch: int) -> float:
@@ -39,10 +41,10 @@ def loader_rate(manifest: Path, size: int, batch: int) -> float:
     return count / (time.perf_counter() - start)
 
 
-def step_rate(manifest: Path, preset: str, batch: int, steps: int, out: Path) -> float:
+def step_rate(manifest: Path, preset: str, batch: int, steps: int, out: Path, *, amp: bool) -> float:
     """Samples/s of ``steps`` training steps of ``preset`` with global batch ``batch``."""
-    config = TrainConfig.from_preset(preset, manifest=str(manifest), out=str(out / preset),
-                                     batch_size=batch, num_workers=0, device="cpu")
+    config = TrainConfig.from_preset(preset, manifest=str(manifest), out=str(out / f"{preset}-{amp}"),
+                                     batch_size=batch, num_workers=0, device="cpu", amp=amp)
     trainer = Trainer(config, Ranks.start("cpu"), resume=False)
     batches = iter(DataLoader(trainer.crops, batch_size=batch, sampler=trainer.sampler))
     loaded = [next(batches) for _ in range(steps + 1)]
@@ -67,10 +69,13 @@ def main() -> None:
         for name, preset in PRESETS.items():
             batch = args.paper_batch if name == "paper" else preset.batch_size
             loader = loader_rate(manifest, preset.size, batch)
-            train = step_rate(manifest, name, batch, args.steps, Path(tmp))
+            fp32 = step_rate(manifest, name, batch, args.steps, Path(tmp), amp=False)
+            mixed = step_rate(manifest, name, batch, args.steps, Path(tmp), amp=True)
+            dtype = amp_settings(torch.device("cpu"), True)[0] or torch.float32
             print(f"{name:10s} {preset.backbone} {preset.size}px batch {batch:2d}: "
-                  f"train {train:7.2f} samples/s, loader alone {loader:7.1f} samples/s, "
-                  f"loader / train {loader / train:6.1f}x (target >= 3)")
+                  f"train {fp32:7.2f} samples/s float32, {mixed:7.2f} with amp ({dtype}), "
+                  f"{mixed / fp32:4.2f}x; loader alone {loader:7.1f} samples/s, "
+                  f"loader / train {loader / max(fp32, mixed):6.1f}x (target >= 3)")
 
 
 if __name__ == "__main__":

@@ -54,9 +54,11 @@ PAPER = Preset(
     betas=(0.9, 0.95), weight_decay=0.01, warmup_steps=5_000, checkpoint_every=2_000,
     val_every=5_000, val_images=500, log_every=50, num_workers=8)
 
-# On this project's 2-core machine a step of 16 RGB-D crops at 128x128 takes about 1.1-1.2 s
-# when the cores are free (13-15 samples/s), so the 600 steps (9,600 crops) take 11-13 minutes;
-# other jobs on the machine slow it down several times (benchmarks/train.py prints the rate).
+# On this project's 2-core machine a step of 16 RGB-D crops at 128x128 takes about 1.1-1.2 s in
+# float32 when the cores are free (13-15 samples/s), so the 600 steps (9,600 crops) take 11-13
+# minutes; with bf16 autocast, which this CPU computes natively (``lacnet.train.amp_settings``),
+# about 0.95 s (16-17 samples/s, 9.7 minutes in the demo). Other jobs on the machine slow it
+# down several times (benchmarks/train.py prints the rates).
 # Its options beyond the paper (mask at every decoder scale, bilinear logits, BCE + Dice, union
 # with the visible mask) together took the demo's held-out mIoU full / occ from 65.9 / 20.6 (the
 # paper's options, same data, budget and seed) to 78.0 / 23.6; README, "What the demo shows".

@@ -8,8 +8,10 @@ and ``metrics.jsonl``, one JSON object per line: ``{"step", "epoch", "loss", "lo
 protocol of ``evaluation.runner``, percent).
 
 Loss: BCE(amodal) + BCE(visible) on logits, equal weights. Optimiser: AdamW, linear warm-up
-then linear decay to 0 at ``steps``. On CUDA, autocast in bf16 (fp16 with loss scaling where
-bf16 is missing); channels-last everywhere.
+then linear decay to 0 at ``steps``. Mixed precision (``amp``): on CUDA, autocast in bf16 (fp16
+with loss scaling where bf16 is missing); on a CPU with native bf16 instructions (AVX512-BF16 or
+AMX), autocast in bf16, which made a ``cpu-small`` step 1.7x faster on the project's 2-core machine
+(``benchmarks/train.py`` prints both); float32 on other CPUs. Channels-last everywhere.
 
 Each step consumes ``batch_size`` crops (global). A rank's share is split into micro-batches of
 ``micro_batch`` (gradient accumulation); batch-norm statistics are per micro-batch, as they are
@@ -128,11 +130,20 @@ def warmup_linear(warmup: int, total: int):
     return factor
 
 
+def cpu_has_bf16() -> bool:
+    """Whether this CPU computes bf16 natively (AVX512-BF16 or AMX); emulated bf16 is slower
+    than float32."""
+    probes = ("_is_avx512_bf16_supported", "_is_amx_tile_supported")
+    return any(getattr(torch.cpu, name, lambda: False)() for name in probes)
+
+
 def amp_settings(device: torch.device, enabled: bool) -> tuple[torch.dtype | None, bool]:
-    """(autocast dtype or None, whether to scale the loss) for ``device``."""
-    if not enabled or device.type != "cuda":
+    """(autocast dtype or None, whether to scale the loss) for ``device`` (module docstring)."""
+    if not enabled:
         return None, False
-    return (torch.bfloat16, False) if torch.cuda.is_bf16_supported() else (torch.float16, True)
+    if device.type == "cuda":
+        return (torch.bfloat16, False) if torch.cuda.is_bf16_supported() else (torch.float16, True)
+    return (torch.bfloat16, False) if device.type == "cpu" and cpu_has_bf16() else (None, False)
 
 
 def validate(model: LACNet, config: TrainConfig, device: torch.device) -> dict:

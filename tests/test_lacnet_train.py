@@ -12,7 +12,7 @@ import torch
 
 from amodal.cli import main
 from lacnet import checkpoint
-from lacnet.train import amp_settings, train, warmup_linear
+from lacnet.train import amp_settings, cpu_has_bf16, train, warmup_linear
 from lacnet_fixtures import one_thread, tiny_config, write_synthetic  # noqa: F401
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -102,7 +102,8 @@ def test_two_ddp_processes_match_one_process_with_the_same_global_batch(manifest
         torch.testing.assert_close(a[k], b[k])
 
 
-def test_schedule_warms_up_then_decays_linearly_and_amp_is_cuda_only():
+def test_schedule_warms_up_then_decays_linearly_and_amp_needs_native_bf16_on_cpu():
     factor = warmup_linear(2, 6)
     assert [factor(s) for s in range(6)] == [0.5, 1.0, 1.0, 0.75, 0.5, 0.25]
-    assert amp_settings(torch.device("cpu"), True) == (None, False)
+    assert amp_settings(torch.device("cpu"), True) == ((torch.bfloat16 if cpu_has_bf16() else None), False)
+    assert amp_settings(torch.device("cpu"), False) == (None, False)

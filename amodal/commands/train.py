@@ -69,7 +69,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     parser.add_argument("--workers", type=int, default=None, dest="num_workers",
                         help="data-loader worker processes per training process (default: preset)")
     parser.add_argument("--device", default="auto", help="auto, cpu or cuda (default: auto)")
-    parser.add_argument("--no-amp", action="store_true", help="train in float32 on CUDA as well")
+    parser.add_argument("--no-amp", action="store_true", help="train in float32 (default: mixed precision in bf16 on CUDA and on CPUs with native bf16, AVX512-BF16 or AMX; fp16 on older GPUs)")
     parser.add_argument("--seed", type=int, default=0, help="seed of init, order and augmentation")
     parser.add_argument("--out", default="runs/lacnet", help="run folder (default: runs/lacnet)")
     parser.add_argument("--resume", action="store_true",
