@@ -17,25 +17,33 @@ Output tree under ``out``::
 Every stage keeps what an earlier, interrupted run of the same command finished (the generator
 and trainer resume, finished reports are reused), so running the command again goes on. The
 generator and the trainer each run in a process of their own, so the memory of one stage does
-not stay with the next.
+not stay with the next; the generator's shards and the grasp replays of the masks sources run
+:func:`stage_workers` at a time (their output does not depend on how many).
 """
 from __future__ import annotations
 
 import functools
 import json
 import logging
+import os
+import time
 from dataclasses import dataclass, replace
 from pathlib import Path
-from typing import Any, Callable
+from typing import TYPE_CHECKING, Any, Callable
 
 from manifests import atomic
+
+if TYPE_CHECKING:
+    from grasp import ReplayConfig
 
 log = logging.getLogger(__name__)
 
 
 @dataclass(frozen=True)
 class DemoPlan:
-    """Sizes of every stage; ``FULL`` fits about 15 minutes on 2 cores, ``QUICK`` about 2."""
+    """Sizes of every stage. ``FULL``: generation, training, evaluation and grasps take about 15
+    minutes on 2 free cores, the raw-frame stage (``amodal.raw_frames``) about 6 more; ``QUICK``
+    runs everything in about 2."""
 
     train_scenes: int
     heldout_scenes: int
@@ -74,7 +82,20 @@ def generate(out: Path, plan: DemoPlan, *, seed: int, scenes: int, single: bool 
                             foam_depth=GRASP_FOAM_DEPTH if single else plan.foam_depth,
                             foam_cover=GRASP_COVER if single else None, classes=["paper"], val_fraction=0.0,
                             instances=instances)
-    return in_stage_process(functools.partial(run, version=_version()), config, out)
+    return in_stage_process(functools.partial(run, workers=stage_workers(), version=_version()), config, out)
+
+
+def stage_workers() -> int:
+    """Processes for the stages that split into independent jobs: two, or one on a one-core
+    machine (the demo is sized for two cores)."""
+    return min(2, os.cpu_count() or 1)
+
+
+def scene_data(out: Path, plan: DemoPlan, *, seed: int) -> tuple[Path, Path]:
+    """The plan's training scenes (seed ``seed``, seen object instances only) and held-out
+    scenes (seed + 1, seen and unseen instances) under ``out``; their manifests, made once."""
+    return (generate(out / "train", plan, seed=seed, scenes=plan.train_scenes, instances="seen"),
+            generate(out / "heldout", plan, seed=seed + 1, scenes=plan.heldout_scenes, instances="mixed"))
 
 
 def train(out: Path, manifest: Path, heldout: Path, plan: DemoPlan, *, seed: int = 0) -> Path:
@@ -104,6 +125,43 @@ def in_stage_process(fn: Callable[..., Any], *args: Any) -> Any:
     return call_in_child(fn, *args, initializer=setup)
 
 
+@dataclass(frozen=True)
+class GraspJob:
+    """One grasp replay of a stage: the masks source ``masks`` (a name or checkpoint that
+    ``amodal.predictors.resolve`` knows) fed the visible source ``visible`` (a ``--visible``
+    spec; reported as ``visible_name``), with the replay settings ``config`` (None: defaults)."""
+
+    masks: str
+    config: ReplayConfig | None = None
+    visible: str = "gt"
+    visible_name: str | None = None
+
+
+def run_grasp_job(manifest: str, job: GraspJob) -> dict:
+    """The grasp replay report of ``job`` on ``manifest``'s scenes."""
+    from amodal.predictors import resolve
+    from amodal.visible_sources import resolve_visible
+    from grasp import replay
+    return replay(manifest, resolve(job.masks), job.config, name=job.masks, visible=resolve_visible(job.visible),
+                  visible_name=job.visible_name)
+
+
+def replay_jobs(out: Path, manifest: Path, jobs: dict[str, GraspJob]) -> dict[str, dict]:
+    """``{name: replay report}`` of each job on ``manifest``, the missing ones run
+    :func:`stage_workers` at a time in processes of their own, each written to ``out/<name>.json``
+    as it finishes."""
+    from amodal.cli import set_up_process
+    from manifests.worker_pool import run_unordered
+    paths = {name: out / f"{name}.json" for name in jobs}
+    missing = [name for name in jobs if not paths[name].exists()]
+    setup = functools.partial(set_up_process, logging.getLogger().getEffectiveLevel())
+    calls = [(str(manifest), jobs[name]) for name in missing]
+    for i, report in run_unordered(run_grasp_job, calls, workers=stage_workers(), calls_per_worker=1,
+                                   initializer=setup):
+        atomic.write_json(paths[missing[i]], report)
+    return {name: json.loads(paths[name].read_text()) for name in jobs}
+
+
 def cached(path: Path, compute) -> dict:
     """The JSON report at ``path``, computed (and written atomically) when absent."""
     if path.exists():
@@ -124,6 +182,26 @@ def evaluate_lacnet(heldout: Path, checkpoint: Path, predictions: Path) -> dict:
     return evaluate_saving(heldout, resolve(str(checkpoint)), predictions, name=str(checkpoint))
 
 
+class StageClock:
+    """Logs each stage's heading and, when the next one starts, how long the last one took."""
+
+    def __init__(self) -> None:
+        self.name, self.start, self.began = None, 0.0, time.monotonic()
+
+    def stage(self, heading: str, *args: Any) -> None:
+        """End the running stage (logging its minutes) and start the one ``heading`` names."""
+        self.done()
+        self.name, self.start = heading.split("]")[0] + "]", time.monotonic()
+        log.info(heading, *args)
+
+    def done(self) -> None:
+        """Log the running stage's minutes, and the total after the last one."""
+        if self.name is not None:
+            log.info("%s took %.1f min (%.1f min so far)", self.name, (time.monotonic() - self.start) / 60,
+                     (time.monotonic() - self.began) / 60)
+        self.name = None
+
+
 def _version() -> str:
     from amodal.cli import package_version
     return package_version()
@@ -136,36 +214,36 @@ def run_demo(out: str | Path, *, quick: bool = False, seed: int = 0) -> Path:
     from amodal.report import write_report
     from browse import SiteConfig, build_site
     from evaluation import GROUND_TRUTH, evaluate
-    from grasp import replay
     out = Path(out)
     plan = QUICK if quick else FULL
     chain_plan = QUICK_CHAIN if quick else FULL_CHAIN
-    log.info("[1/6] generating foam scenes (%d train, %d held-out, %d single-object)",
-             plan.train_scenes, plan.heldout_scenes, plan.grasp_scenes)
-    train_m = generate(out / "data/train", plan, seed=seed, scenes=plan.train_scenes, instances="seen")
-    heldout_m = generate(out / "data/heldout", plan, seed=seed + 1, scenes=plan.heldout_scenes, instances="mixed")
+    clock = StageClock()
+    clock.stage("[1/6] generating foam scenes (%d train, %d held-out, %d single-object)",
+                plan.train_scenes, plan.heldout_scenes, plan.grasp_scenes)
+    train_m, heldout_m = scene_data(out / "data", plan, seed=seed)
     grasp_m = generate(out / "data/grasp", plan, seed=seed + 2, scenes=plan.grasp_scenes, single=True,
                        instances="mixed")
-    log.info("[2/6] training LAC-Net (cpu-small, %d steps at %dx%d)", plan.steps, plan.size, plan.size)
+    clock.stage("[2/6] training LAC-Net (cpu-small, %d steps at %dx%d)", plan.steps, plan.size, plan.size)
     checkpoint = train(out / "run", train_m, heldout_m, plan, seed=seed)
-    log.info("[3/6] evaluating on the held-out scenes")
+    clock.stage("[3/6] evaluating on the held-out scenes")
     methods = {"visible": "visible", "convex-hull": "convex-hull"}
     evals = {name: cached(out / f"eval/{name}.json",
                           lambda m=method: evaluate(heldout_m, resolve(m), name=m))
              for name, method in methods.items()}
     evals["lacnet"] = cached(out / "eval/lacnet.json",
                              lambda: evaluate_lacnet(heldout_m, checkpoint, out / "eval/lacnet-predictions"))
-    log.info("[4/6] replaying grasps on single-object foam scenes")
-    grasps = {name: cached(out / f"grasp/{name}.json",
-                           lambda m=masks: replay(grasp_m, resolve(m), name=m))
-              for name, masks in {"visible": "visible", "convex-hull": "convex-hull", "lacnet": str(checkpoint),
-                                  GROUND_TRUTH: GROUND_TRUTH}.items()}
-    log.info("[5/6] raw frames: training the segmenter, detected visible masks, text-target grasps")
+    clock.stage("[4/6] replaying grasps on single-object foam scenes")
+    sources = {"visible": "visible", "convex-hull": "convex-hull", "lacnet": str(checkpoint),
+               GROUND_TRUTH: GROUND_TRUTH}
+    grasps = replay_jobs(out / "grasp", grasp_m, {name: GraspJob(masks) for name, masks in sources.items()})
+    clock.stage("[5/6] raw frames: training the segmenter, detected visible masks, text-target grasps")
     segmenter = train_segmenter(out / "segment", train_m, chain_plan, seed=seed)
     chain = run_chain(out, heldout=heldout_m, lacnet=checkpoint, segmenter=segmenter, plan=chain_plan)
-    log.info("[6/6] writing the report and the browser of the held-out scenes")
+    clock.stage("[6/6] writing the report and the browser of the held-out scenes")
     lacnet_report = out / "eval/lacnet.json" if "per_instance" in evals["lacnet"] else None
     site = build_site(SiteConfig(heldout_m, out / "browse", eval_report=lacnet_report,
                                  title="held-out scenes: LAC-Net (cpu-small)"))
-    return write_report(out, plan=plan, quick=quick, heldout=heldout_m, checkpoint=checkpoint,
-                        evals=evals, grasps=grasps, chain=chain, browser=site.index)
+    report = write_report(out, plan=plan, quick=quick, heldout=heldout_m, checkpoint=checkpoint,
+                          evals=evals, grasps=grasps, chain=chain, browser=site.index)
+    clock.done()
+    return report

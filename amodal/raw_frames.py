@@ -36,8 +36,10 @@ class ChainPlan:
 
 
 # 1,200 steps of batch 2 (7.5 epochs of the 320 training images) take about 5 minutes on two
-# free cores, the stage's budget (450 steps found visible masks with F@.75 34 % here, 1,200 43 %)
-FULL_CHAIN = ChainPlan(segment_steps=1200, segment_batch=None, target_trials=30)
+# free cores, most of the stage's budget (450 steps found visible masks with F@.75 34 % here,
+# 1,200 43 %). A target the detections do not name costs no simulation, so 60 targets cost
+# little more than 30 and give the chain more found targets to be compared on.
+FULL_CHAIN = ChainPlan(segment_steps=1200, segment_batch=None, target_trials=60)
 QUICK_CHAIN = ChainPlan(segment_steps=2, segment_batch=2, target_trials=2)
 
 
@@ -66,24 +68,20 @@ def detections_file(segmenter: Path, heldout: Path) -> Path:
 def run_chain(out: Path, *, heldout: Path, lacnet: Path, segmenter: Path, plan: ChainPlan) -> dict:
     """Evaluation with detected visible masks and text-target grasps; ``{"detected": {method:
     report}, "targets": {source: replay report}}``."""
-    from amodal.demo import cached
+    from amodal.demo import GraspJob, cached, replay_jobs
     from amodal.predictors import resolve
     from evaluation import GROUND_TRUTH, DetectionsFile, evaluate
-    from evaluation.detections import ground_truth
-    from grasp import ReplayConfig, replay
+    from grasp import ReplayConfig
     found = detections_file(segmenter, heldout)
+    named = f"segmenter:{segmenter}"
     methods = {"visible": "visible", "convex-hull": "convex-hull", "lacnet": str(lacnet)}
     detected = {name: cached(out / f"eval/detected-{name}.json",
                              lambda m=method: evaluate(heldout, resolve(m), visible=DetectionsFile(found), name=m,
-                                                       visible_name=f"segmenter:{segmenter}"))
+                                                       visible_name=named))
                 for name, method in methods.items()}
     config = ReplayConfig(target="each", scene="multi", trials=plan.target_trials)
-    sources = {CHAIN: (str(lacnet), True), DETECTED_VISIBLE: ("visible", True), TRUTH: (GROUND_TRUTH, False)}
-    targets = {}
-    for name, (masks, detected_masks) in sources.items():
-        def compute(masks=masks, detected_masks=detected_masks):
-            visible = DetectionsFile(found) if detected_masks else ground_truth
-            return replay(heldout, resolve(masks), config, name=masks, visible=visible,
-                          visible_name=f"segmenter:{segmenter}" if detected_masks else None)
-        targets[name] = cached(out / f"grasp/target-{name}.json", compute)
-    return {"detected": detected, "targets": targets}
+    jobs = {TRUTH: GraspJob(GROUND_TRUTH, config),  # the longest (every target found): started first
+            CHAIN: GraspJob(str(lacnet), config, str(found), named),
+            DETECTED_VISIBLE: GraspJob("visible", config, str(found), named)}
+    targets = replay_jobs(out / "grasp", heldout, {f"target-{name}": job for name, job in jobs.items()})
+    return {"detected": detected, "targets": {n: targets[f"target-{n}"] for n in (CHAIN, DETECTED_VISIBLE, TRUTH)}}
