@@ -5,11 +5,14 @@ Variants: RGB-D with per-stage linear fusion (the paper's model), RGB only, dept
 fused once by a 1x1 conv after the backbones, RGB-D as one 6-channel backbone; then the paper's
 model with one option beyond the paper turned on (``lacnet.presets.Schedule``): the visible
 mask at every decoder scale, bilinear logits, union with the fed visible mask, BCE + Dice,
-hidden pixels weighted 3. Each is trained with the ``cpu-small`` schedule, the paper's options
-otherwise, for ``--steps`` steps on the demo's training scenes and evaluated on its held-out
-scenes (ground-truth visible masks). With ``--seeds N`` the demo's data and the initialisation
-are drawn N times (seeds 0, 2, 4, ...: training scenes seed s, held-out s + 1, as the demo) and
-the table prints mean +- std of mIoU full / occ over them.
+hidden pixels weighted 3; and ``cpu-small`` as shipped (its four options on). Each is trained
+with the ``cpu-small`` schedule, the paper's options otherwise, for ``--steps`` steps on the
+demo's training scenes and evaluated on its held-out scenes (ground-truth visible masks). The
+union with the visible mask acts at prediction only, so that row evaluates the paper model's
+checkpoint with the union instead of training again. With ``--seeds N`` the demo's data and
+the initialisation are drawn N times (seeds 0, 10, 20, ...: the scenes of ``amodal demo
+--seed S``, seen instances in training, seen and unseen held out) and the table prints mean
++- sample standard deviation of mIoU full / occ over them. The demo's own budget is ``--steps 600``.
 
     python -m benchmarks.ablation --out ablation [--steps 300] [--seeds 1] [--variants a,b]
 """
@@ -22,36 +25,40 @@ from pathlib import Path
 
 import numpy as np
 
-from amodal.demo import FULL, generate
+from amodal.demo import FULL, scene_data
 from evaluation import evaluate
 from lacnet.predict import load_predictor
-from lacnet.presets import PAPER_OPTIONS
-from lacnet.train import TrainConfig, train
+from lacnet.presets import CPU_SMALL, PAPER_OPTIONS
+from lacnet.train import TrainConfig, read_log, train
 from manifests import atomic
 
+CPU_SMALL_OPTIONS = {name: getattr(CPU_SMALL, name) for name in PAPER_OPTIONS}
 VARIANTS = {"rgbd-linear": {}, "rgb": {"modality": "rgb"}, "depth": {"modality": "depth"},
             "rgbd-conv1x1": {"fusion": "conv1x1"}, "rgbd-concat6": {"fusion": "concat6"},
             "mask-scales": {"mask_scales": True}, "bilinear": {"upsample": "bilinear"},
             "union-visible": {"union_visible": True}, "bce+dice": {"loss": "bce+dice"},
-            "hidden-weight-3": {"hidden_weight": 3.0}}
+            "hidden-weight-3": {"hidden_weight": 3.0}, "cpu-small": CPU_SMALL_OPTIONS}
+PREDICTION_ONLY = {"union-visible": "rgbd-linear"}  # variant -> the trained variant it evaluates
 
 
-def demo_data(out: Path, seed: int) -> tuple[Path, Path]:
-    """The demo's training and held-out manifests of ``seed`` (made once, resumed if killed)."""
-    return (generate(out / f"data/seed{seed}/train", FULL, seed=seed, scenes=FULL.train_scenes),
-            generate(out / f"data/seed{seed}/heldout", FULL, seed=seed + 1, scenes=FULL.heldout_scenes))
+def trained(out: Path, name: str, seed: int, steps: int, train_m: Path) -> Path:
+    """The checkpoint of variant ``name`` trained on ``train_m`` (resumes a killed run)."""
+    run = out / "runs" / f"seed{seed}" / name
+    config = TrainConfig.from_preset("cpu-small", manifest=str(train_m), out=str(run), steps=steps,
+                                     size=FULL.size, batch_size=FULL.batch_size, seed=seed,
+                                     **PAPER_OPTIONS | VARIANTS[name])
+    if max((r["step"] for r in read_log(run / "metrics.jsonl", steps)), default=0) >= steps:
+        return run / "checkpoint.pt"
+    return train(replace(config, checkpoint_every=steps), resume=(run / "checkpoint.pt").exists())
 
 
 def run_variant(out: Path, name: str, seed: int, steps: int, train_m: Path, heldout_m: Path) -> dict:
-    """Train and evaluate one variant on the demo data of ``seed`` (resumes); its instance scores."""
+    """Train (or reuse) and evaluate one variant on the demo data of ``seed``; its instance scores."""
     report_path = out / f"eval/seed{seed}/{name}.json"
     if not report_path.exists():
-        run = out / "runs" / f"seed{seed}" / name
-        config = TrainConfig.from_preset("cpu-small", manifest=str(train_m), out=str(run), steps=steps,
-                                         size=FULL.size, batch_size=FULL.batch_size, seed=seed,
-                                         **PAPER_OPTIONS | VARIANTS[name])
-        checkpoint = train(replace(config, checkpoint_every=steps), resume=(run / "checkpoint.pt").exists())
-        report = evaluate(heldout_m, load_predictor(checkpoint), name=str(checkpoint))
+        checkpoint = trained(out, PREDICTION_ONLY.get(name, name), seed, steps, train_m)
+        predictor = load_predictor(checkpoint, union_visible=VARIANTS[name].get("union_visible"))
+        report = evaluate(heldout_m, predictor, name=f"{checkpoint} ({name})")
         atomic.write_json(report_path, report)
     return json.loads(report_path.read_text())["instance"]
 
@@ -68,8 +75,8 @@ def main() -> None:
     unknown = [n for n in names if n not in VARIANTS]
     if unknown:
         parser.error(f"unknown variants {', '.join(unknown)}; expected some of {', '.join(VARIANTS)}")
-    seeds = [2 * k for k in range(args.seeds)]
-    data = {seed: demo_data(Path(args.out), seed) for seed in seeds}
+    seeds = [10 * k for k in range(args.seeds)]
+    data = {seed: scene_data(Path(args.out) / f"data/seed{seed}", FULL, seed=seed) for seed in seeds}
     rows = {name: [run_variant(Path(args.out), name, seed, args.steps, *data[seed]) for seed in seeds]
             for name in names}
     print(f"{'variant':<16}{'mIoU full':>14}{'mIoU occ':>14}   ({args.steps} steps each, cpu-small schedule, "
@@ -78,7 +85,7 @@ def main() -> None:
         cells = []
         for key in ("miou_full", "miou_occ"):
             values = np.array([r[key] for r in runs])
-            cells.append(f"{values.mean():.1f} +- {values.std():.1f}" if len(values) > 1 else f"{values[0]:.1f}")
+            cells.append(f"{values.mean():.1f} +- {values.std(ddof=1):.1f}" if len(values) > 1 else f"{values[0]:.1f}")
         print(f"{name:<16}{cells[0]:>14}{cells[1]:>14}")
 
 

@@ -95,10 +95,11 @@ class CheckpointPredictor:
                 out[k] = paste_back(prob, windows[k], sample.height, sample.width)
 
 
-def load_predictor(path: str | os.PathLike, *, crop_box: str = "visible",
-                   device: str = "cpu") -> CheckpointPredictor:
-    """A :class:`CheckpointPredictor` for the checkpoint at ``path``; InputError naming it when
-    unusable (:func:`lacnet.checkpoint.load_model`)."""
+def load_predictor(path: str | os.PathLike, *, crop_box: str = "visible", device: str = "cpu",
+                   union_visible: bool | None = None) -> CheckpointPredictor:
+    """A :class:`CheckpointPredictor` for the checkpoint at ``path``, uniting with the visible mask
+    as its training config says unless ``union_visible`` is given; InputError naming the file
+    when unusable (:func:`lacnet.checkpoint.load_model`)."""
     model, payload = checkpoint.load_model(path)
     config = payload["config"]
     model.to(device=device, memory_format=torch.channels_last)
@@ -106,7 +107,8 @@ def load_predictor(path: str | os.PathLike, *, crop_box: str = "visible",
               config["backbone"], config["size"], payload["step"])
     record = {"checkpoint": str(path), "checkpoint_sha256": sha256_file(path)}
     return CheckpointPredictor(model, size=int(config["size"]), crop_box=crop_box, device=device,
-                               union_visible=bool(checkpoint.options(config)["union_visible"]), record=record)
+                               union_visible=bool(checkpoint.options(config)["union_visible"] if union_visible is None
+                                                  else union_visible), record=record)
 
 
 def complete_frame(checkpoint_path: str | os.PathLike, frame: manifests.Sample, visible: np.ndarray,

@@ -125,6 +125,8 @@ def test_options_are_recorded_in_the_checkpoint_and_rebuild_the_model(tmp_path):
     assert model.head.amodal.mask_scales and model.upsample == "bilinear"
     predictor = load_predictor(tmp_path / "run/checkpoint.pt")
     assert predictor.union_visible and predictor.record["union_visible"] is True
+    plain = load_predictor(tmp_path / "run/checkpoint.pt", union_visible=False)
+    assert not plain.union_visible and plain.record["union_visible"] is False
 
 
 def test_bad_option_values_name_the_field(tmp_path):
