@@ -1,5 +1,11 @@
-"""`amodal demo --quick` runs every stage on tiny data and writes the report; a rerun reuses it."""
+"""`amodal demo --quick` runs every stage on tiny data and writes the report; a rerun reuses it;
+benchmarks.demo_seeds reads its folder and judges claims over seeds."""
+import json
+
+import pytest
+
 from amodal.cli import main
+from benchmarks.demo_seeds import read_run, table, verdicts
 
 
 def test_quick_demo_writes_the_report_and_resumes(tmp_path, capsys):
@@ -28,3 +34,27 @@ def test_quick_demo_writes_the_report_and_resumes(tmp_path, capsys):
     assert main(["demo", "--out", str(out), "--quick"]) == 0
     assert (out / "eval/lacnet.json").stat().st_mtime_ns == before
     assert "wrote" in capsys.readouterr().out
+    runs = [read_run(out)]
+    assert runs[0]["miou"]["lacnet"]["miou_full"] == pytest.approx(
+        json.loads((out / "eval/lacnet.json").read_text())["instance"]["miou_full"])
+    assert table(runs).splitlines()[-1].startswith("| mean +- sd | ")
+
+
+def fake_run(seed: int, lacnet: float, hull: float) -> dict:
+    """A run as benchmarks.demo_seeds.read_run returns it, mIoU full and occ both set."""
+    miou = {"visible": {"miou_full": 50.0, "miou_occ": 0.0}, "convex-hull": {"miou_full": hull, "miou_occ": hull},
+            "lacnet": {"miou_full": lacnet, "miou_occ": lacnet}}
+    return {"seed": seed, "miou": miou, "good": {}, "trials": [], "rows": {}}
+
+
+def test_seed_claims_hold_only_when_the_mean_lead_passes_the_spread():
+    steady = [fake_run(s, 80.0 + d, 76.0) for s, d in enumerate((-1.0, 0.0, 1.0))]
+    assert all(line.count("**holds**") == 2 for line in verdicts(steady))
+    noisy = [fake_run(s, 80.0 + d, 76.0) for s, d in enumerate((-5.0, 0.0, 5.0))]
+    assert all(line.count("**not shown**") == 2 and "convex hull" in line for line in verdicts(noisy))
+    # hard and easy scenes move both methods alike: the paired lead is steady, the scores are not
+    scenes = [fake_run(s, 80.0 + d + 1.0 * s, 76.0 + d) for s, d in enumerate((-6.0, 0.0, 6.0))]
+    for line in verdicts(scenes):
+        assert "per-seed lead (1.0) **holds**" in line and "scores (7.0) **not shown**" in line
+    behind = [fake_run(s, 70.0, 76.0) for s in range(3)]
+    assert all("lead -6.0" in line and line.count("**not shown**") == 2 for line in verdicts(behind))
