@@ -101,7 +101,7 @@ def scene_data(out: Path, plan: DemoPlan, *, seed: int) -> tuple[Path, Path]:
 def train(out: Path, manifest: Path, heldout: Path, plan: DemoPlan, *, seed: int = 0) -> Path:
     """Train LAC-Net with the ``cpu-small`` preset (resized by the plan) from initialisation and
     data order ``seed``; returns the checkpoint."""
-    from lacnet.train import TrainConfig, read_log
+    from lacnet.train import TrainConfig, logged_steps
     from lacnet.train import train as run_training
     checkpoint = out / "checkpoint.pt"
     config = TrainConfig.from_preset("cpu-small", manifest=str(manifest), out=str(out), steps=plan.steps,
@@ -109,7 +109,7 @@ def train(out: Path, manifest: Path, heldout: Path, plan: DemoPlan, *, seed: int
                                      val_images=plan.val_images, seed=seed)
     config = replace(config, val_manifest=str(heldout), val_split=None,
                      val_every=max(1, plan.steps // 3), checkpoint_every=max(1, plan.steps // 6))
-    steps_done = max((r["step"] for r in read_log(out / "metrics.jsonl", plan.steps)), default=0)
+    steps_done = logged_steps(out / "metrics.jsonl", plan.steps)
     if steps_done < plan.steps:
         in_stage_process(functools.partial(run_training, resume=checkpoint.exists()), config)
     return checkpoint

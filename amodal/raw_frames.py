@@ -47,12 +47,12 @@ def train_segmenter(out: Path, manifest: Path, plan: ChainPlan, *, seed: int) ->
     """Train the ``cpu-small`` segmenter on ``manifest`` in a process of its own (resumes a killed
     run); returns its checkpoint."""
     from amodal.demo import in_stage_process
-    from lacnet.train import read_log
+    from lacnet.train import logged_steps
     from segment.train import TrainConfig, train
     checkpoint = out / "checkpoint.pt"
     config = TrainConfig.from_preset("cpu-small", manifest=str(manifest), out=str(out), steps=plan.segment_steps,
                                      batch_size=plan.segment_batch, seed=seed, split=None)
-    done = max((r["step"] for r in read_log(out / "metrics.jsonl", config.steps)), default=0)
+    done = logged_steps(out / "metrics.jsonl", config.steps)
     if done < config.steps or not checkpoint.exists():
         in_stage_process(functools.partial(train, resume=checkpoint.exists()), config)
     return checkpoint

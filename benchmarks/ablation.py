@@ -29,7 +29,7 @@ from amodal.demo import FULL, scene_data
 from evaluation import evaluate
 from lacnet.predict import load_predictor
 from lacnet.presets import CPU_SMALL, PAPER_OPTIONS
-from lacnet.train import TrainConfig, read_log, train
+from lacnet.train import TrainConfig, logged_steps, train
 from manifests import atomic
 
 CPU_SMALL_OPTIONS = {name: getattr(CPU_SMALL, name) for name in PAPER_OPTIONS}
@@ -47,7 +47,7 @@ def trained(out: Path, name: str, seed: int, steps: int, train_m: Path) -> Path:
     config = TrainConfig.from_preset("cpu-small", manifest=str(train_m), out=str(run), steps=steps,
                                      size=FULL.size, batch_size=FULL.batch_size, seed=seed,
                                      **PAPER_OPTIONS | VARIANTS[name])
-    if max((r["step"] for r in read_log(run / "metrics.jsonl", steps)), default=0) >= steps:
+    if logged_steps(run / "metrics.jsonl", steps) >= steps:
         return run / "checkpoint.pt"
     return train(replace(config, checkpoint_every=steps), resume=(run / "checkpoint.pt").exists())
 

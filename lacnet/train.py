@@ -168,6 +168,12 @@ def read_log(path: Path, up_to: int) -> list[dict]:
     return [r for r in map(json.loads, path.read_text().splitlines()) if r["step"] <= up_to]
 
 
+def logged_steps(path: Path, up_to: int) -> int:
+    """The last step ``metrics.jsonl`` at ``path`` records, up to ``up_to`` (0 when none): how far
+    a run folder's training got, for a stage that reuses a finished run."""
+    return max((r["step"] for r in read_log(path, up_to)), default=0)
+
+
 def check_config(config: TrainConfig, world: int) -> int:
     """Validate step counts and batch arithmetic; returns the micro-batch size."""
     for name in ("steps", "batch_size", "log_every", "checkpoint_every", "val_every",
