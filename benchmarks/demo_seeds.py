@@ -30,22 +30,26 @@ GRASPS = {"visible": "visible", "convex-hull": "hull", "lacnet": "LAC-Net", "gt-
 METRICS = ("miou_full", "miou_occ")
 
 
+def report(folder: Path, *parts: str) -> dict:
+    """The JSON file ``folder/parts...`` of a demo folder; exits naming it when it is missing."""
+    path = folder.joinpath(*parts)
+    if not path.is_file():
+        raise SystemExit(f"{path}: missing; is {folder} a finished `amodal demo --out` folder?")
+    return json.loads(path.read_text())
+
+
 def read_run(folder: Path) -> dict:
-    """``{"seed", "miou": {method: {metric: value}}, "good": {source: count}, "trials": n}`` of one
-    finished demo folder."""
-    miou = {}
-    for method in METHODS:
-        path = folder / "eval" / f"{method}.json"
-        if not path.is_file():
-            raise SystemExit(f"{path}: missing; is {folder} a finished `amodal demo --out` folder?")
-        miou[method] = {m: json.loads(path.read_text())["instance"][m] for m in METRICS}
-    seed = json.loads((folder / "run" / "config.json").read_text())["seed"]
+    """``{"seed", "miou": {method: {metric: value}}, "good": {source: count}, "trials": [n, ...],
+    "rows": {source: trials}}`` of one finished demo folder."""
+    scores = {method: report(folder, "eval", f"{method}.json")["instance"] for method in METHODS}
+    miou = {method: {m: scores[method][m] for m in METRICS} for method in METHODS}
+    seed = report(folder, "run", "config.json")["seed"]
     good, trials, rows = {}, set(), {}
     for source in GRASPS:
-        report = json.loads((folder / "grasp" / f"{source}.json").read_text())
-        good[source] = report["table"]["total"]["Good"]
-        trials.add(len(report["trials"]))
-        rows[source] = [{**t, "key": (seed, t["key"])} for t in report["trials"]]
+        replay = report(folder, "grasp", f"{source}.json")
+        good[source] = replay["table"]["total"]["Good"]
+        trials.add(len(replay["trials"]))
+        rows[source] = [{**t, "key": (seed, t["key"])} for t in replay["trials"]]
     return {"seed": seed, "miou": miou, "good": good, "trials": sorted(trials), "rows": rows}
 
 
