@@ -68,7 +68,7 @@ class CheckpointPredictor:
             raise InputError(f"image {sample.key}: visible masks have shape {visible.shape}, "
                              f"expected (N, {sample.height}, {sample.width})")
         out = np.zeros_like(visible)
-        todo = np.flatnonzero(visible.reshape(len(visible), -1).any(axis=1))
+        todo = np.flatnonzero(visible.any(axis=(1, 2)))
         windows = [crop_window(box, sample.height, sample.width)
                    for box in self.boxes(sample, visible)]
         was_training = self.model.training

@@ -41,6 +41,14 @@ def test_predictor_pastes_crops_back_where_they_came_from():
             assert (out[k] & visible[k]).sum() / (out[k] | visible[k]).sum() > 0.8
 
 
+def test_an_image_without_masks_gives_no_masks():
+    """A detector that finds nothing in an image hands the predictor (0, H, W) masks."""
+    sample = synthetic_sample(np.random.default_rng(6), height=40, width=50, key="c")
+    for union in (False, True):
+        out = CheckpointPredictor(VisibleEcho(), size=32, union_visible=union)(sample, np.zeros((0, 40, 50), bool))
+        assert out.shape == (0, 40, 50) and out.dtype == bool
+
+
 @pytest.mark.parametrize("training", [True, False])
 def test_a_call_leaves_the_model_in_the_mode_it_found(training):
     seen = []
