@@ -59,7 +59,11 @@ class DemoPlan:
     val_images: int
 
 
-FULL = DemoPlan(train_scenes=160, heldout_scenes=12, views=2, width=320, height=240, objects=(3, 8),
+# 48 held-out scenes (about 480 instances, 370 of them occluded): with the 12 used before, the
+# bootstrap standard error of LAC-Net's mIoU-occ lead over the convex hull was about 2.4 points
+# per seed, as large as the lead's spread over seeds, so the seeds' sd measured the held-out
+# set's size more than the model. Validation during training still uses the first 24 images.
+FULL = DemoPlan(train_scenes=160, heldout_scenes=48, views=2, width=320, height=240, objects=(3, 8),
                 foam_depth=(0.01, 0.05), steps=600, size=128, batch_size=16, grasp_scenes=40,
                 val_images=24)
 GRASP_COVER = (0.3, 0.7)  # buried share of each grasp scene's object, as in the README's grasp tables
