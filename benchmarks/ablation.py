@@ -5,7 +5,8 @@ Variants: RGB-D with per-stage linear fusion (the paper's model), RGB only, dept
 fused once by a 1x1 conv after the backbones, RGB-D as one 6-channel backbone; then the paper's
 model with one option beyond the paper turned on (``lacnet.presets.Schedule``): the visible
 mask at every decoder scale, bilinear logits, union with the fed visible mask, BCE + Dice,
-hidden pixels weighted 3; and ``cpu-small`` as shipped (its four options on). Each is trained
+hidden pixels weighted 3; ``cpu-small`` as shipped (its four options on) and ``cpu-small`` with
+hidden pixels weighted 3 as well. Each is trained
 with the ``cpu-small`` schedule, the paper's options otherwise, for ``--steps`` steps on the
 demo's training scenes and evaluated on its held-out scenes (ground-truth visible masks). The
 union with the visible mask acts at prediction only, so that row evaluates the paper model's
@@ -37,7 +38,8 @@ VARIANTS = {"rgbd-linear": {}, "rgb": {"modality": "rgb"}, "depth": {"modality":
             "rgbd-conv1x1": {"fusion": "conv1x1"}, "rgbd-concat6": {"fusion": "concat6"},
             "mask-scales": {"mask_scales": True}, "bilinear": {"upsample": "bilinear"},
             "union-visible": {"union_visible": True}, "bce+dice": {"loss": "bce+dice"},
-            "hidden-weight-3": {"hidden_weight": 3.0}, "cpu-small": CPU_SMALL_OPTIONS}
+            "hidden-weight-3": {"hidden_weight": 3.0}, "cpu-small": CPU_SMALL_OPTIONS,
+            "cpu-small+hidden-weight-3": CPU_SMALL_OPTIONS | {"hidden_weight": 3.0}}
 PREDICTION_ONLY = {"union-visible": "rgbd-linear"}  # variant -> the trained variant it evaluates
 
 

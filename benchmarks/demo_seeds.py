@@ -1,10 +1,16 @@
 """The demo over several seeds: held-out mIoU full / occ of the two baselines and LAC-Net, and the
 Good grasps of every grasp-point source, per seed and as mean +- standard deviation.
 
-    python -m benchmarks.demo_seeds demo-0 demo-1 demo-2
+    python -m benchmarks.demo_seeds demo-0 demo-1 demo-2 [--lacnet lacnet]
 
 Each argument is the ``--out`` folder of one ``amodal demo --seed S`` run (finished); the script
-only reads their ``eval/*.json`` and ``grasp/*.json`` reports and prints a markdown table. A
+only reads their ``eval/*.json`` and ``grasp/*.json`` reports and prints a markdown table.
+``--lacnet NAME`` reads LAC-Net's two reports from ``eval/NAME.json`` and ``grasp/NAME.json``
+instead of the demo's own ``lacnet.json``: another checkpoint on the same scenes, e.g.
+
+    amodal eval --manifest demo-0/data/heldout --method other.pt --out demo-0/eval/other.json
+    amodal grasp replay --manifest demo-0/data/grasp --masks other.pt --out demo-0/grasp/other.json
+ A
 claim "LAC-Net beats the better baseline on a metric" (the better by mean over the seeds) is
 judged twice, since "the seeds' standard deviation" can be read two ways: the mean lead against
 the standard deviation of the per-seed lead (paired: the scenes' difficulty, which moves both
@@ -38,15 +44,16 @@ def report(folder: Path, *parts: str) -> dict:
     return json.loads(path.read_text())
 
 
-def read_run(folder: Path) -> dict:
+def read_run(folder: Path, lacnet: str = "lacnet") -> dict:
     """``{"seed", "miou": {method: {metric: value}}, "good": {source: count}, "trials": [n, ...],
-    "rows": {source: trials}}`` of one finished demo folder."""
-    scores = {method: report(folder, "eval", f"{method}.json")["instance"] for method in METHODS}
+    "rows": {source: trials}}`` of one finished demo folder, LAC-Net's reports named ``lacnet``."""
+    files = {method: f"{lacnet if method == 'lacnet' else method}.json" for method in (*METHODS, *GRASPS)}
+    scores = {method: report(folder, "eval", files[method])["instance"] for method in METHODS}
     miou = {method: {m: scores[method][m] for m in METRICS} for method in METHODS}
     seed = report(folder, "run", "config.json")["seed"]
     good, trials, rows = {}, set(), {}
     for source in GRASPS:
-        replay = report(folder, "grasp", f"{source}.json")
+        replay = report(folder, "grasp", files[source])
         good[source] = replay["table"]["total"]["Good"]
         trials.add(len(replay["trials"]))
         rows[source] = [{**t, "key": (seed, t["key"])} for t in replay["trials"]]
@@ -112,8 +119,11 @@ def table(runs: list[dict]) -> str:
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("runs", nargs="+", type=Path, help="finished `amodal demo --out` folders, one per seed")
+    parser.add_argument("--lacnet", default="lacnet", metavar="NAME",
+                        help="LAC-Net's reports are eval/NAME.json and grasp/NAME.json of each folder "
+                             "(default: lacnet, the demo's own)")
     args = parser.parse_args()
-    runs = [read_run(folder) for folder in args.runs]
+    runs = [read_run(folder, args.lacnet) for folder in args.runs]
     trials = sorted({n for r in runs for n in r["trials"]})
     print(f"{len(runs)} demo runs; held-out mIoU full / occ (percent), Good grasps of {', '.join(map(str, trials))}")
     print()

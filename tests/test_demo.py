@@ -38,6 +38,13 @@ def test_quick_demo_writes_the_report_and_resumes(tmp_path, capsys):
     assert runs[0]["miou"]["lacnet"]["miou_full"] == pytest.approx(
         json.loads((out / "eval/lacnet.json").read_text())["instance"]["miou_full"])
     assert table(runs).splitlines()[-1].startswith("| mean +- sd | ")
+    # another method's reports in the same folder stand in for LAC-Net's with --lacnet NAME
+    assert main(["eval", "--manifest", str(out / "data/heldout"), "--method", "convex-hull",
+                 "--out", str(out / "eval/other.json")]) == 0
+    (out / "grasp/other.json").write_text((out / "grasp/convex-hull.json").read_text())
+    other = read_run(out, "other")
+    assert other["miou"]["lacnet"] == runs[0]["miou"]["convex-hull"]
+    assert other["good"]["lacnet"] == runs[0]["good"]["convex-hull"]
 
 
 def fake_run(seed: int, lacnet: float, hull: float) -> dict:
