@@ -41,9 +41,9 @@ log = logging.getLogger(__name__)
 
 @dataclass(frozen=True)
 class DemoPlan:
-    """Sizes of every stage. ``FULL``: generation, training, evaluation and grasps take about 15
-    minutes on 2 free cores, the raw-frame stage (``amodal.raw_frames``) about 6 more; ``QUICK``
-    runs everything in about 2."""
+    """Sizes of every stage. ``FULL``: generation, training, evaluation and grasps take 10-15
+    minutes on 2 free cores (more when other work shares them), the raw-frame stage
+    (``amodal.raw_frames``) about 5 more; ``QUICK`` runs everything in about 2."""
 
     train_scenes: int
     heldout_scenes: int

@@ -81,14 +81,15 @@ def main() -> None:
     data = {seed: scene_data(Path(args.out) / f"data/seed{seed}", FULL, seed=seed) for seed in seeds}
     rows = {name: [run_variant(Path(args.out), name, seed, args.steps, *data[seed]) for seed in seeds]
             for name in names}
-    print(f"{'variant':<16}{'mIoU full':>14}{'mIoU occ':>14}   ({args.steps} steps each, cpu-small schedule, "
+    width = max(len(name) for name in ["variant", *names]) + 2
+    print(f"{'variant':<{width}}{'mIoU full':>14}{'mIoU occ':>14}   ({args.steps} steps each, cpu-small schedule, "
           f"seeds {', '.join(map(str, seeds))})")
     for name, runs in rows.items():
         cells = []
         for key in ("miou_full", "miou_occ"):
             values = np.array([r[key] for r in runs])
             cells.append(f"{values.mean():.1f} +- {values.std(ddof=1):.1f}" if len(values) > 1 else f"{values[0]:.1f}")
-        print(f"{name:<16}{cells[0]:>14}{cells[1]:>14}")
+        print(f"{name:<{width}}{cells[0]:>14}{cells[1]:>14}")
 
 
 if __name__ == "__main__":

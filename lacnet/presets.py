@@ -60,8 +60,10 @@ PAPER = Preset(
 # about 0.95 s (16-17 samples/s, 9.7 minutes in the demo). Other jobs on the machine slow it
 # down several times (benchmarks/train.py prints the rates).
 # Its options beyond the paper (mask at every decoder scale, bilinear logits, BCE + Dice, union
-# with the visible mask) together took the demo's held-out mIoU full / occ from 65.9 / 20.6 (the
-# paper's options, same data, budget and seed) to 78.0 / 23.6; README, "What the demo shows".
+# with the visible mask) together took the demo's held-out mIoU full / occ from 71.1 / 23.5 (the
+# paper's options, same data, budget and seed) to 82.3 / 27.0. Hidden pixels weighted 3
+# on top gave, over three seeds, mIoU occ +0.9 and 11 more Good grasps of 120 but mIoU full -1.4
+# and lower per-image mask scores, so the weight stays 1; README, "What the demo shows".
 CPU_SMALL = Preset(
     name="cpu-small", backbone="resnet18", size=128, mask_scales=True, upsample="bilinear", loss="bce+dice",
     hidden_weight=1.0, union_visible=True, batch_size=16, steps=600, lr=1e-3,
