@@ -6,10 +6,9 @@ fused once by a 1x1 conv after the backbones, RGB-D as one 6-channel backbone; t
 model with one option beyond the paper turned on (``lacnet.presets.Schedule``): the visible
 mask at every decoder scale, bilinear logits, union with the fed visible mask, BCE + Dice,
 hidden pixels weighted 3; ``cpu-small`` as shipped (its four options on) and ``cpu-small`` with
-hidden pixels weighted 3 as well. Each is trained
-with the ``cpu-small`` schedule, the paper's options otherwise, for ``--steps`` steps on the
-demo's training scenes and evaluated on its held-out scenes (ground-truth visible masks). The
-union with the visible mask acts at prediction only, so that row evaluates the paper model's
+hidden pixels weighted 3 as well. Each is trained with the ``cpu-small`` schedule, the paper's
+options otherwise, for ``--steps`` steps on the demo's training scenes and evaluated on its
+held-out scenes (ground-truth visible masks). The union with the visible mask acts at prediction only, so that row evaluates the paper model's
 checkpoint with the union instead of training again. With ``--seeds N`` the demo's data and
 the initialisation are drawn N times (seeds 0, 10, 20, ...: the scenes of ``amodal demo
 --seed S``, seen instances in training, seen and unseen held out) and the table prints mean

@@ -10,8 +10,8 @@ instead of the demo's own ``lacnet.json``: another checkpoint on the same scenes
 
     amodal eval --manifest demo-0/data/heldout --method other.pt --out demo-0/eval/other.json
     amodal grasp replay --manifest demo-0/data/grasp --masks other.pt --out demo-0/grasp/other.json
- A
-claim "LAC-Net beats the better baseline on a metric" (the better by mean over the seeds) is
+
+A claim "LAC-Net beats the better baseline on a metric" (the better by mean over the seeds) is
 judged twice, since "the seeds' standard deviation" can be read two ways: the mean lead against
 the standard deviation of the per-seed lead (paired: the scenes' difficulty, which moves both
 methods alike, cancels), and against the larger of the two methods' own standard deviations
