@@ -36,8 +36,9 @@ class ChainPlan:
 
 
 # 1,200 steps of batch 2 (7.5 epochs of the 320 training images) take about 5 minutes on two
-# free cores, most of the stage's budget (450 steps found visible masks with F@.75 34 % here,
-# 1,200 43 %). A target the detections do not name costs no simulation, so 60 targets cost
+# free cores, most of the stage's budget (on the first 12 held-out scenes of seed 0, 450 steps
+# found visible masks with F@.75 34 %, 1,200 steps 43 %; on all 48 of seeds 0, 10, 20 the 1,200
+# steps give 48-52 %). A target the detections do not name costs no simulation, so 60 targets cost
 # little more than 30 and give the chain more found targets to be compared on.
 FULL_CHAIN = ChainPlan(segment_steps=1200, segment_batch=None, target_trials=60)
 QUICK_CHAIN = ChainPlan(segment_steps=2, segment_batch=2, target_trials=2)

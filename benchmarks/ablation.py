@@ -8,11 +8,12 @@ mask at every decoder scale, bilinear logits, union with the fed visible mask, B
 hidden pixels weighted 3; ``cpu-small`` as shipped (its four options on) and ``cpu-small`` with
 hidden pixels weighted 3 as well. Each is trained with the ``cpu-small`` schedule, the paper's
 options otherwise, for ``--steps`` steps on the demo's training scenes and evaluated on its
-held-out scenes (ground-truth visible masks). The union with the visible mask acts at prediction only, so that row evaluates the paper model's
-checkpoint with the union instead of training again. With ``--seeds N`` the demo's data and
-the initialisation are drawn N times (seeds 0, 10, 20, ...: the scenes of ``amodal demo
---seed S``, seen instances in training, seen and unseen held out) and the table prints mean
-+- sample standard deviation of mIoU full / occ over them. The demo's own budget is ``--steps 600``.
+held-out scenes (ground-truth visible masks). The union with the visible mask acts at
+prediction only, so that row evaluates the paper model's checkpoint with the union instead of
+training again. With ``--seeds N`` the demo's data and the initialisation are drawn N times
+(seeds 0, 10, 20, ...: the scenes of ``amodal demo --seed S``, seen instances in training,
+seen and unseen held out) and the table prints mean +- sample standard deviation of mIoU full /
+occ over them. The demo's own budget is ``--steps 600``.
 
     python -m benchmarks.ablation --out ablation [--steps 300] [--seeds 1] [--variants a,b]
 """

@@ -9,8 +9,8 @@ this process (0 workers, so one core), at each preset's crop size, and
 timed after one warm-up step, in float32 and with mixed precision (bf16 autocast where the CPU
 has native bf16, ``lacnet.train.amp_settings``; else the two rows are both float32), with the
 ratio of the two, and the ratio loader / step, which should be at least 3. The paper preset's
-batch of 32 takes minutes per step on a CPU, so it is
-measured with a smaller batch (``--paper-batch``); samples/s hardly depends on it on a CPU.
+batch of 32 takes minutes per step on a CPU, so it is measured with a smaller batch
+(``--paper-batch``); samples/s hardly depends on it on a CPU.
 """
 from __future__ import annotations
 
