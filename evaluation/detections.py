@@ -5,8 +5,11 @@ A visible source is any callable ``source(sample) -> Detections``: :func:`ground
 :class:`DetectionsFile`, or a segmenter (``segment.predict.load_segmenter``, ``segment.sam``).
 
 Detections of one image (:class:`Detections`): ``masks`` (K, H, W) bool, ``categories`` K class
-names, ``scores`` (K,) float in 0..1, and ``instance_ids`` (K,) int, the manifest instance id of
-each mask when known (the ground truth; a file written with them), else ``None``: then
+names, ``scores`` (K,) float in 0..1, ``instance_ids`` (K,) int, the manifest instance id of each
+mask when known (the ground truth; a file written with them), else ``None``, and ``class_probs``
+(K, C) float32 over the C category names ``classes``, else ``None``: each detection's probability
+of each category given that it is an object (a segmenter's whole softmax, of which
+``categories`` keeps the top one; text targets read it, :mod:`grasp.targets`). Without ids,
 :func:`match` pairs detections with ground-truth instances by the Hungarian algorithm on the IoU of
 the visible masks (pairs with IoU 0 stay unmatched). A ground-truth instance no detection is
 matched to is *missed*; a detection matched to none is *false*.
@@ -15,7 +18,9 @@ Detections file: an ``.npz`` (``numpy.savez_compressed``, :func:`write_detection
 every image key, ``<key>/masks`` (K, H, W) bool or uint8 (non-zero = inside) and either
 ``<key>/instance_ids`` (K,) int (masks already matched to manifest instances) or
 ``<key>/scores`` (K,) float32 and ``<key>/categories`` (K,) unicode (a segmenter's output);
-both may be present. Every image key of the evaluated split must be in it.
+both may be present. ``<key>/class_probs`` (K, C) float32, optional, needs the file-level array
+``classes`` (C,) unicode (a name without ``/``, so no image key's). Every image key of the
+evaluated split must be in it.
 """
 from __future__ import annotations
 
@@ -32,6 +37,7 @@ from manifests import atomic
 from manifests.errors import InputError
 
 VISIBLE_GT = "gt"
+CLASSES = "classes"
 
 
 @dataclass
@@ -42,6 +48,8 @@ class Detections:
     categories: list[str]
     scores: np.ndarray
     instance_ids: np.ndarray | None = None
+    class_probs: np.ndarray | None = None
+    classes: list[str] | None = None
 
     def __len__(self) -> int:
         return len(self.masks)
@@ -51,7 +59,8 @@ class Detections:
         index = np.asarray(index)
         rows = np.flatnonzero(index) if index.dtype == bool else index.astype(np.int64)
         return Detections(self.masks[rows], [self.categories[i] for i in rows], self.scores[rows],
-                          None if self.instance_ids is None else self.instance_ids[rows])
+                          None if self.instance_ids is None else self.instance_ids[rows],
+                          None if self.class_probs is None else self.class_probs[rows], self.classes)
 
 
 VisibleSource = Callable[[manifests.Sample], Detections]
@@ -116,12 +125,19 @@ def detected_sample(sample: manifests.Sample, detections: Detections, matched: n
 def write_detections(path: str | Path, detections: dict[str, Detections]) -> None:
     """Write a detections file (module docstring): ``{image_key: Detections}``."""
     arrays = {}
+    classes = {tuple(det.classes) for det in detections.values() if det.class_probs is not None}
+    if len(classes) > 1:
+        raise ValueError(f"{path}: detections with class probabilities over different class lists {sorted(classes)}")
+    if classes:
+        arrays[CLASSES] = np.asarray(classes.pop(), dtype=np.str_)
     for key, det in detections.items():
         arrays[f"{key}/masks"] = np.asarray(det.masks, dtype=bool)
         arrays[f"{key}/scores"] = np.asarray(det.scores, dtype=np.float32)
         arrays[f"{key}/categories"] = np.asarray(det.categories, dtype=np.str_).reshape(len(det))
         if det.instance_ids is not None:
             arrays[f"{key}/instance_ids"] = np.asarray(det.instance_ids, dtype=np.int64)
+        if det.class_probs is not None:
+            arrays[f"{key}/class_probs"] = np.asarray(det.class_probs, dtype=np.float32).reshape(len(det), len(det.classes))
     with atomic.atomic_path(path) as tmp, open(tmp, "wb") as fh:
         np.savez_compressed(fh, **arrays)
 
@@ -163,11 +179,32 @@ class DetectionsFile:
             ids = ids.astype(np.int64)
         scores = self._array(sample.key, "scores", k, where)
         categories = self._array(sample.key, "categories", k, where)
+        probs = self._class_probs(sample.key, k, where)
         if categories is None and ids is not None:
             rows = {int(i): c for i, c in zip(sample.instance_ids, sample.categories)}
             categories = [rows[int(i)] for i in ids]
         return Detections(stack != 0, [str(c) for c in (categories if categories is not None else ["object"] * k)],
-                          np.ones(k, np.float32) if scores is None else scores.astype(np.float32), ids)
+                          np.ones(k, np.float32) if scores is None else scores.astype(np.float32), ids,
+                          probs, None if probs is None else self._classes())
+
+    def _classes(self) -> list[str]:
+        """The file-level class names of ``class_probs``' columns."""
+        if CLASSES not in self.files:
+            raise InputError(f"{self.path}: class_probs without the array {CLASSES!r} naming their columns")
+        return [str(c) for c in self._npz[CLASSES].reshape(-1)]
+
+    def _class_probs(self, key: str, k: int, where: str) -> np.ndarray | None:
+        """``<key>/class_probs`` checked to be (k, C) probabilities, None when absent."""
+        if f"{key}/class_probs" not in self.files:
+            return None
+        probs = self._npz[f"{key}/class_probs"]
+        c = len(self._classes())
+        if probs.shape != (k, c):
+            raise InputError(f"{where}: class_probs has shape {probs.shape}, expected ({k}, {c}) "
+                             f"(one row per mask, one column per class)")
+        if not (np.isfinite(probs).all() and ((probs >= 0) & (probs <= 1)).all()):
+            raise InputError(f"{where}: class_probs holds values outside 0..1")
+        return probs.astype(np.float32)
 
     def _array(self, key: str, name: str, k: int, where: str) -> np.ndarray | None:
         """``<key>/<name>`` checked to hold one value per mask, None when absent."""

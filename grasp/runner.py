@@ -29,10 +29,12 @@ simulation.
 
 Targets (``ReplayConfig.target``: a text such as ``"blue bowl"``, or ``"each"``; trials chosen
 by :mod:`grasp.trials`): the trial's object is the ground-truth instance the text names; the
-text is looked up among the source's detections (:func:`grasp.targets.select`), the selected
+text is looked up among the source's detections (:func:`grasp.targets.select_detection`: by
+name, or by class probability where a segmenter's detections carry them), the selected
 detection's amodal mask gives the grasp point, and no match or several are a ``Fail``
 (``target not found``, ``target ambiguous``); a targeted trial records the ``target``, the
-selected ``detection``, every detection that ``matches`` and the instance the selected one is
+selected ``detection``, every detection that ``matches`` (by probability: every one of the
+target's colour) and the instance the selected one is
 matched to (``detection_instance_id``). One more outcome counts then: ``Wrong object``,
 the hand held another object and not the target (Good and Poor need the target held). Any
 trial in which another object ends up held records it (``lifted_object``, ``lifted_category``).
@@ -66,7 +68,7 @@ from grasp.point_survey import NOT_DETECTED, Completed, completed, source_settin
 from grasp.points import GraspPointError, project, top_grasp
 from grasp.regions import REGION_A, split_regions
 from grasp.table import OUTCOMES, TARGET_OUTCOMES, WRONG_OBJECT, count_by_class, markdown
-from grasp.targets import SELECTED, Target, detection_names, select
+from grasp.targets import SELECTED, Target, detection_names, select_detection
 from grasp.trial import GraspConfig, run_trial
 from grasp.trials import SCENES, Trial, has_provenance, select_target_trials, select_trials
 from grasp.video import Recorder
@@ -169,7 +171,7 @@ def run_one(sample: manifests.Sample, k: int, target: Target | None, seen: Compl
             return trial_record(sample, k, NOT_DETECTED) | {"detection": None, "seconds": 0.0}
         record = replay_trial(sample, k, seen.amodal[row], config, library, recorder, caption)
         return record | {"detection": row} if detailed else record
-    chosen = select(target, names)
+    chosen = select_detection(target, seen.detections, names)
     about = {"target": str(target), "detection": chosen.index, "matches": list(chosen.matches),
              "detection_instance_id": None}
     if chosen.index is not None and seen.matched[chosen.index] >= 0:

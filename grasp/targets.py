@@ -13,12 +13,19 @@ detection's category is its predicted one; its colour is its instance's recorded
 detections carry instance ids (the ground truth; a detections file written with them), else
 that of the image's pixels under its visible mask.
 
-Selection (:func:`select`) is a value, never an error: ``selected`` (the one detection whose name
-matches), ``target not found`` (none matches) or ``target ambiguous`` (two or more match alike).
+Selection is a value, never an error: ``selected``, ``target not found`` or ``target ambiguous``.
+By names (:func:`select`; the ground truth, detections with one category each): the one object
+whose name matches is selected, none is not found, two or more are ambiguous. By probability
+(:func:`select_detection`, for detections that carry a segmenter's class probabilities): among
+the detections of the target's colour, the one most probably of its category, so a target is
+found when the segmenter ranks its category below another one; none of that colour (or only
+probability 0) is not found, two equally probable are ambiguous.
 """
 from __future__ import annotations
 
 from dataclasses import dataclass
+
+import numpy as np
 
 import manifests
 from datagen.colour_names import PALETTE, pixels_colour_name
@@ -108,6 +115,23 @@ def select(target: Target, names: list[Name]) -> Selection:
     return Selection(NOT_FOUND if not found else AMBIGUOUS, None, found)
 
 
+def select_detection(target: Target, detections: Detections, names: list[Name]) -> Selection:
+    """The detection of ``detections`` (named ``names``) that ``target`` names: by probability
+    when they carry class probabilities, else by :func:`select` (module docstring)."""
+    if detections.class_probs is None:
+        return select(target, names)
+    found = tuple(j for j, (colour, _) in enumerate(names) if target.colour in (None, colour))
+    classes = list(detections.classes or [])
+    probs = (detections.class_probs[list(found), classes.index(target.category)] if target.category in classes
+             else np.zeros(len(found)))
+    if not len(found) or probs.max() <= 0:
+        return Selection(NOT_FOUND, None, found)
+    best = np.flatnonzero(probs == probs.max())
+    if len(best) > 1:
+        return Selection(AMBIGUOUS, None, tuple(found[b] for b in best))
+    return Selection(SELECTED, found[best[0]], found)
+
+
 def nameable(names: list[Name]) -> list[int]:
     """The objects of ``names`` whose (colour, category) pair no other one has, in order."""
     return [j for j, name in enumerate(names) if names.count(name) == 1]
@@ -131,8 +155,8 @@ def choose(detections: Detections, frame: manifests.Sample, text: str | None,
         if len(detections) != 1:
             raise InputError(f"{frame.key}: {len(detections)} objects detected ({found}); name one with --target")
         return 0, names[0]
-    target = parse_target(text, categories or list(detections.categories))
-    chosen = select(target, names)
+    target = parse_target(text, categories or detections.classes or list(detections.categories))
+    chosen = select_detection(target, detections, names)
     if chosen.status != SELECTED:
         raise InputError(f"{frame.key}: --target {text!r}: {chosen.status} among the detections ({found})")
     return chosen.index, names[chosen.index]

@@ -3,8 +3,9 @@
 ``load_segmenter(path)`` returns a :class:`Segmenter`, a visible source
 (:mod:`evaluation.detections`): ``segmenter(sample) -> Detections`` with ``masks`` (K, H, W)
 bool (mask probability > 0.5 at the image's own size), ``categories`` K class names,
-``scores`` (K,) float32 in 0..1, sorted high to low and above ``score_threshold``, and
-``instance_ids`` None. Detections whose mask has no pixel are dropped. Only the sample's ``rgb``
+``scores`` (K,) float32 in 0..1, sorted high to low and above ``score_threshold``,
+``instance_ids`` None, and ``class_probs`` (K, C) over the checkpoint's classes (:func:`detect`).
+Detections whose mask has no pixel are dropped. Only the sample's ``rgb``
 (H, W, 3) uint8 and ``depth`` (H, W) float32 metres are read.
 
 :func:`predict_manifest` writes a detections file for a manifest split; :func:`predict_frame`
@@ -66,7 +67,7 @@ class Segmenter:
         self.model.eval()
         heads.score_thresh = self.score_threshold
         try:
-            out = self.model([image])[0]
+            out, probs = detect(self.model, image)
         finally:
             self.model.train(was_training)
             heads.score_thresh = was_threshold
@@ -75,7 +76,24 @@ class Segmenter:
         labels = out["labels"].cpu().numpy()
         keep = masks.any(axis=(1, 2))
         return Detections(masks=masks[keep], categories=[self.classes[i - 1] for i in labels[keep]],
-                          scores=scores[keep].astype(np.float32))
+                          scores=scores[keep].astype(np.float32), class_probs=probs.float().cpu().numpy()[keep],
+                          classes=self.classes)
+
+
+def detect(model: MaskRCNN, image: torch.Tensor) -> tuple[dict[str, torch.Tensor], torch.Tensor]:
+    """``model([image])[0]`` of an eval-mode Mask R-CNN and (K, C) each detection's probability of
+    each category given that it is an object: torchvision keeps only the top label, so the box
+    head is run once more on the detected boxes (a few RoIs, beside the backbone's cost)."""
+    images, _ = model.transform([image])
+    features = model.backbone(images.tensors)
+    proposals, _ = model.rpn(images, features)
+    heads = model.roi_heads
+    found, _ = heads(features, proposals, images.image_sizes)
+    pooled = heads.box_roi_pool(features, [found[0]["boxes"]], images.image_sizes)
+    logits, _ = heads.box_predictor(heads.box_head(pooled))
+    objects = logits.softmax(-1)[:, 1:]
+    probs = objects / objects.sum(-1, keepdim=True).clamp_min(torch.finfo(objects.dtype).tiny)
+    return model.transform.postprocess(found, images.image_sizes, [tuple(image.shape[-2:])])[0], probs
 
 
 def load_segmenter(path: str | os.PathLike, *, device: str = "cpu", score_threshold: float = 0.5) -> Segmenter:

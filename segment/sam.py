@@ -9,7 +9,7 @@ Detections`` (default :func:`evaluation.detections.ground_truth`; a segmenter fo
 
 Out: :class:`evaluation.detections.Detections` with ``masks`` (K, H, W) bool, SAM's mask for the
 box of each of the box source's K masks, in the same order, and the box source's
-``categories``, ``scores`` and ``instance_ids`` (so :func:`evaluation.detections.match` pairs SAM's
+``categories``, ``scores``, ``instance_ids`` and class probabilities (so :func:`evaluation.detections.match` pairs SAM's
 masks with the instances the boxes came from). A box-source mask that is empty gives an empty mask
 (there is no box to prompt with); an image without boxes gives (0, H, W).
 
@@ -147,7 +147,8 @@ class SamSource:
         if len(present):
             masks[present] = self.masks(sample.rgb, xyxy_boxes(prompts.masks[present]))
         return Detections(masks, list(prompts.categories), np.asarray(prompts.scores, dtype=np.float32),
-                          None if prompts.instance_ids is None else np.asarray(prompts.instance_ids, dtype=np.int64))
+                          None if prompts.instance_ids is None else np.asarray(prompts.instance_ids, dtype=np.int64),
+                          prompts.class_probs, prompts.classes)
 
 
 def load_sam(path: str | Path, *, boxes_from: VisibleSource | None = None, device: str = "cpu") -> SamSource:

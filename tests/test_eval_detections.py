@@ -89,3 +89,21 @@ def test_segmenter_style_file_round_trips(tmp_path):
     file.close()
     assert got.instance_ids is None and got.categories == ["box", "can"]
     assert got.scores.tolist() == pytest.approx([0.9, 0.6]) and (got.masks == s.visible_masks).all()
+
+
+def test_class_probabilities_round_trip_with_their_class_names(tmp_path):
+    s = hand_sample()
+    probs = np.array([[0.7, 0.2, 0.1], [0.1, 0.3, 0.6]], np.float32)
+    found = Detections(s.visible_masks, ["box", "mug"], np.array([0.9, 0.6], np.float32),
+                       class_probs=probs, classes=["box", "can", "mug"])
+    path = tmp_path / "probs.npz"
+    nothing = found.take(np.zeros(2, bool))
+    write_detections(path, {"hand": found, "empty": nothing})
+    got = DetectionsFile(path)(s)
+    with np.load(path) as arrays:
+        assert arrays["empty/class_probs"].shape == (0, 3)
+    assert got.classes == ["box", "can", "mug"] and got.class_probs.tolist() == probs.tolist()
+    assert got.take([1]).class_probs.tolist() == [probs[1].tolist()] and got.take([1]).classes == got.classes
+    write_detections(path, {"hand": detections(s.visible_masks, ["box", "can"])})
+    plain = DetectionsFile(path)(s)
+    assert plain.class_probs is None and plain.classes is None

@@ -168,6 +168,12 @@ def test_visible_file_feeds_the_method(tmp_path, hand_manifest):
     ({"hand/masks": np.zeros((1, 20, 20), bool)}, r"neither 'hand/instance_ids' nor 'hand/scores'"),
     ({"hand/masks": np.zeros((2, 20, 20), bool), "hand/scores": np.ones(3)},
      r"scores has shape \(3,\), expected \(2,\)"),
+    ({"hand/masks": np.zeros((1, 20, 20), bool), "hand/scores": np.ones(1), "hand/class_probs": np.ones((1, 2))},
+     r"class_probs without the array 'classes' naming their columns"),
+    ({"hand/masks": np.zeros((1, 20, 20), bool), "hand/scores": np.ones(1), "hand/class_probs": np.ones((1, 3)),
+      "classes": np.array(["box", "can"])}, r"class_probs has shape \(1, 3\), expected \(1, 2\)"),
+    ({"hand/masks": np.zeros((1, 20, 20), bool), "hand/scores": np.ones(1),
+      "hand/class_probs": np.array([[1.5, -0.5]]), "classes": np.array(["box", "can"])}, r"values outside 0..1"),
 ])
 def test_bad_visible_file(tmp_path, hand_manifest, arrays, message):
     path = tmp_path / "bad.npz"

@@ -1,7 +1,8 @@
 """Text targets: parsing "[colour] category", selecting the one detection a text names (or saying
-there is none or more than one), ``each`` taking only uniquely nameable objects, and replays on
-a real scene of three cartons (red, blue, red): the named carton grasped, another one lifted
-(Wrong object), a missed detection, and the command line's ``--target`` and ``--visible``."""
+there is none or more than one) by name or by a segmenter's class probabilities, ``each`` taking
+only uniquely nameable objects, and replays on a real scene of three cartons (red, blue, red):
+the named carton grasped, another one lifted (Wrong object), a missed detection, and the command
+line's ``--target`` and ``--visible``."""
 from __future__ import annotations
 
 import json
@@ -15,7 +16,7 @@ from evaluation.baselines import visible
 from evaluation.detections import Detections, DetectionsFile, ground_truth, write_detections
 from grasp.runner import ReplayConfig, render_markdown
 from grasp.targets import (AMBIGUOUS, NOT_FOUND, SELECTED, Target, detection_names, nameable, parse_target,
-                           select)
+                           select, select_detection)
 from grasp.trials import select_target_trials
 from grasp_fixtures import write_manifest
 from manifests import load
@@ -72,6 +73,29 @@ def test_selection_outcomes_are_values():
     assert nameable(names) == [1, 3]
 
 
+def brick_detections(sample, box_probs):
+    """The cartons' masks detected as bricks (no ids), with probability ``box_probs`` of box."""
+    probs = np.asarray(box_probs, np.float32)
+    return Detections(sample.visible_masks, ["brick"] * 3, np.ones(3, np.float32),
+                      class_probs=np.stack([1 - probs, probs], axis=1), classes=["brick", "box"])
+
+
+def test_class_probabilities_find_a_target_ranked_below_another_category(cartons):
+    sample, _, _ = cartons
+    found = brick_detections(sample, [0.2, 0.3, 0.2])
+    names = detection_names(found, sample)
+    assert select(Target("blue", "box"), names).status == NOT_FOUND            # top labels: all bricks
+    chosen = select_detection(Target("blue", "box"), found, names)
+    assert (chosen.status, chosen.index, chosen.matches) == (SELECTED, 1, (1,))
+    assert select_detection(Target(None, "box"), found, names).index == 1
+    tie = select_detection(Target("red", "box"), found, names)
+    assert (tie.status, tie.index, tie.matches) == (AMBIGUOUS, None, (0, 2))
+    assert select_detection(Target("red", "box"), brick_detections(sample, [0.2, 0.3, 0.1]), names).index == 0
+    assert select_detection(Target("green", "box"), found, names).status == NOT_FOUND
+    assert select_detection(Target("blue", "bowl"), found, names).status == NOT_FOUND
+    assert select_detection(Target("blue", "box"), brick_detections(sample, [0, 0, 0]), names).status == NOT_FOUND
+
+
 def test_detections_are_named_from_records_or_pixels(cartons):
     sample, _, _ = cartons
     truth = ground_truth(sample)
@@ -123,6 +147,16 @@ def test_targets_not_found_or_ambiguous_among_the_detections(cartons, tmp_path):
     for source, reason, matches in ((reds, "target not found", []), (split, "target ambiguous", [0, 1])):
         trial = grasp.replay(manifest, visible, config, visible=source)["trials"][0]
         assert (trial["outcome"], trial["reason"], trial["matches"]) == ("Fail", reason, matches)
+
+
+def test_a_target_found_by_class_probability_is_grasped(cartons, tmp_path):
+    sample, manifest, cache = cartons
+    path = tmp_path / "bricks.npz"
+    write_detections(path, {"cartons": brick_detections(sample, [0.2, 0.3, 0.2])})
+    report = grasp.replay(manifest, visible, ReplayConfig(scene="multi", target="blue box", cache_dir=str(cache)),
+                          visible=DetectionsFile(path))
+    trial = report["trials"][0]
+    assert (trial["outcome"], trial["detection"], trial["matches"]) == ("Good", 1, [1])
 
 
 def test_a_missed_instance_is_not_detected(cartons, tmp_path):

@@ -15,7 +15,8 @@ from lacnet_fixtures import one_thread  # noqa: F401
 from segment import checkpoint
 from segment.evaluate import visible_scores
 from manifests.frame import frame_key, read_frame
-from segment.predict import load_segmenter, predict_frame, predict_manifest
+from segment.data import image_tensor
+from segment.predict import detect, load_segmenter, predict_frame, predict_manifest
 from segment.train import train
 from segment_fixtures import TINY, tiny_config, write_scenes
 
@@ -37,10 +38,31 @@ def test_segmenter_returns_detections_of_the_image_size(trained):
     assert 0 < len(found) <= TINY["detections_per_image"]
     assert found.scores.dtype == np.float32 and np.all(np.diff(found.scores) <= 0)
     assert set(found.categories) <= {"box", "mug"} and found.masks.any(axis=(1, 2)).all()
+    assert found.classes == ["box", "mug"] and found.class_probs.shape == (len(found), 2)
+    assert found.class_probs.sum(axis=1) == pytest.approx(np.ones(len(found)), abs=1e-5)
+    top = [found.classes[j] for j in found.class_probs.argmax(axis=1)]
+    assert top == found.categories
     assert len(load_segmenter(path, score_threshold=1.0)(sample)) == 0
     assert segmenter.model.roi_heads.score_thresh == 0.05
     scores = visible_scores(segmenter, manifest, images=2)
     assert scores["images"] == 2 and 0 <= scores["overlap_f"] <= 100
+
+
+def test_detect_gives_the_models_own_detections(trained):
+    manifest, path = trained
+    model, _ = checkpoint.load_model(path)
+    model.eval()
+    model.roi_heads.score_thresh = 0.0
+    sample = manifests.load(manifest)[0]
+    image = image_tensor(sample.rgb, sample.depth, "rgbd")
+    with torch.inference_mode():
+        direct = model([image])[0]
+        out, probs = detect(model, image)
+        model.roi_heads.score_thresh = 1.0
+        _, none = detect(model, image)
+    assert out.keys() == direct.keys() and len(out["boxes"]) > 0
+    assert all(torch.equal(out[k], direct[k]) for k in out)
+    assert probs.shape == (len(out["boxes"]), 2) and none.shape == (0, 2)
 
 
 def test_predict_manifest_writes_a_detections_file_for_every_image(trained, tmp_path):
@@ -51,6 +73,7 @@ def test_predict_manifest_writes_a_detections_file_for_every_image(trained, tmp_
     for i in range(len(ds)):
         found = detections(ds[i])
         assert found.masks.shape[1:] == (48, 64) and len(found.scores) == len(found)
+        assert found.classes == ["box", "mug"] and found.class_probs.shape == (len(found), 2)
 
 
 def write_frame(folder, name="my frame"):
