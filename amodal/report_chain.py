@@ -1,6 +1,6 @@
 """The raw-frame chain's part of the demo report: the segmenter's visible-mask quality, amodal
 scores with ground-truth vs detected visible masks (the paper's Table III comparison), and the
-text-target grasp table with its paired test."""
+text-target grasp table, how often the detections named the target, and its paired test."""
 from __future__ import annotations
 
 from amodal.raw_frames import CHAIN, DETECTED_VISIBLE, TRUTH
@@ -43,6 +43,17 @@ def target_table(targets: dict[str, dict]) -> str:
     return "\n".join(lines) + "\n"
 
 
+def target_choices(report: dict) -> str:
+    """How often the detections named the right object, another one or none (the chain and the
+    visible centre share the detections, so the same counts hold for both)."""
+    trials = report["trials"]
+    chosen = [t for t in trials if t.get("detection") is not None]
+    right = sum(t["detection_instance_id"] == t["instance_id"] for t in chosen)
+    return (f"The detections name the target's own object in {right} of {len(trials)} trials, another object in "
+            f"{len(chosen) - right}, none in {len(trials) - len(chosen)} (target not found or ambiguous); a "
+            f"segmenter's detections are chosen by class probability (docs/METRICS.md).\n")
+
+
 def chain_claims(gt_evals: dict[str, dict], detected: dict[str, dict], targets: dict[str, dict]) -> list[str]:
     """Table III's trend and the chain-vs-visible-centre grasp claim, each with its numbers."""
     out = []
@@ -73,4 +84,4 @@ def chain_section(gt_evals: dict[str, dict], chain: dict) -> list[str]:
             "Amodal scores fed ground-truth vs detected visible masks (missed instances score 0):", "",
             table_iii(gt_evals, detected),
             "Text-target grasps (`--target each`: every uniquely nameable object of each held-out scene):", "",
-            target_table(targets), *chain_claims(gt_evals, detected, targets), ""]
+            target_table(targets), target_choices(targets[CHAIN]), *chain_claims(gt_evals, detected, targets), ""]

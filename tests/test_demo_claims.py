@@ -3,7 +3,7 @@ a paired bootstrap interval (mIoU) or a sign test (grasps)."""
 import numpy as np
 
 from amodal.report import claims
-from amodal.report_chain import chain_claims
+from amodal.report_chain import chain_claims, target_choices
 
 
 def report(full: np.ndarray, occ: np.ndarray) -> dict:
@@ -52,3 +52,13 @@ def test_chain_claims_state_table_iii_and_the_paired_grasp_test():
     assert "ground truth 25" in grasping
     full, occ, _ = chain_claims(detected, gt, targets)
     assert "**does not hold**" in full and "**does not hold**" in occ
+
+
+def test_target_choices_count_the_right_object_another_one_and_none():
+    trials = [{"detection": 0, "detection_instance_id": 3, "instance_id": 3},
+              {"detection": 2, "detection_instance_id": 5, "instance_id": 3},
+              {"detection": 1, "detection_instance_id": None, "instance_id": 4},   # a false detection
+              {"detection": None, "detection_instance_id": None, "instance_id": 4}]
+    line = target_choices({"trials": trials})
+    assert line.startswith("The detections name the target's own object in 1 of 4 trials, another object in 2, "
+                           "none in 1 (target not found or ambiguous)")
