@@ -10,11 +10,17 @@ import os
 from pathlib import Path
 from typing import Any, Iterator
 
+from manifests.errors import InputError
+
 
 def temp_name(path: str | os.PathLike) -> Path:
     """The temporary name used while ``path`` is being written (same folder, so rename is atomic)."""
     path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
+    try:
+        path.parent.mkdir(parents=True, exist_ok=True)
+    except (FileExistsError, NotADirectoryError):
+        raise InputError(f"{path}: cannot write there, {path.parent} or a folder above it is not a folder "
+                         f"(a file, or a link to nothing)") from None
     return path.with_name(f".{path.name}.tmp-{os.getpid()}")
 
 
