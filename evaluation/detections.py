@@ -137,7 +137,8 @@ def write_detections(path: str | Path, detections: dict[str, Detections]) -> Non
         if det.instance_ids is not None:
             arrays[f"{key}/instance_ids"] = np.asarray(det.instance_ids, dtype=np.int64)
         if det.class_probs is not None:
-            arrays[f"{key}/class_probs"] = np.asarray(det.class_probs, dtype=np.float32).reshape(len(det), len(det.classes))
+            probs = np.asarray(det.class_probs, dtype=np.float32)
+            arrays[f"{key}/class_probs"] = probs.reshape(len(det), len(det.classes))
     with atomic.atomic_path(path) as tmp, open(tmp, "wb") as fh:
         np.savez_compressed(fh, **arrays)
 

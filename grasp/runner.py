@@ -31,13 +31,13 @@ Targets (``ReplayConfig.target``: a text such as ``"blue bowl"``, or ``"each"``;
 by :mod:`grasp.trials`): the trial's object is the ground-truth instance the text names; the
 text is looked up among the source's detections (:func:`grasp.targets.select_detection`: by
 name, or by class probability where a segmenter's detections carry them), the selected
-detection's amodal mask gives the grasp point, and no match or several are a ``Fail``
-(``target not found``, ``target ambiguous``); a targeted trial records the ``target``, the
-selected ``detection``, every detection that ``matches`` (by probability: every one of the
-target's colour) and the instance the selected one is
-matched to (``detection_instance_id``). One more outcome counts then: ``Wrong object``,
-the hand held another object and not the target (Good and Poor need the target held). Any
-trial in which another object ends up held records it (``lifted_object``, ``lifted_category``).
+detection's amodal mask gives the grasp point, and no match or several are a ``Fail`` (``target
+not found``, ``target ambiguous``); a targeted trial records the ``target``, the selected
+``detection``, every detection that ``matches`` (by probability: every one of the target's
+colour) and the instance the selected one is matched to (``detection_instance_id``). One more
+outcome counts then: ``Wrong object``, the hand held another object and not the target (Good and
+Poor need the target held). Any trial in which another object ends up held records it
+(``lifted_object``, ``lifted_category``).
 
     import grasp
     from evaluation.detections import DetectionsFile
