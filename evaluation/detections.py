@@ -144,7 +144,8 @@ def write_detections(path: str | Path, detections: dict[str, Detections]) -> Non
 
 
 class DetectionsFile:
-    """A detections file (format: module docstring) as a visible source, read one image at a time."""
+    """A detections file (format: module docstring) as a visible source, read one image at a time;
+    ``classes`` names the columns of its class probabilities (None: the file has none)."""
 
     def __init__(self, path: str | Path):
         self.path = Path(path)
@@ -155,6 +156,7 @@ class DetectionsFile:
         if not isinstance(self._npz, np.lib.npyio.NpzFile):
             raise InputError(f"{self.path}: a single array, not an .npz detections file")
         self.files = set(self._npz.files)
+        self.classes = [str(c) for c in self._npz[CLASSES].reshape(-1)] if CLASSES in self.files else None
         self.record = {"visible": str(self.path)}
 
     def __call__(self, sample: manifests.Sample) -> Detections:
@@ -186,20 +188,16 @@ class DetectionsFile:
             categories = [rows[int(i)] for i in ids]
         return Detections(stack != 0, [str(c) for c in (categories if categories is not None else ["object"] * k)],
                           np.ones(k, np.float32) if scores is None else scores.astype(np.float32), ids,
-                          probs, None if probs is None else self._classes())
-
-    def _classes(self) -> list[str]:
-        """The file-level class names of ``class_probs``' columns."""
-        if CLASSES not in self.files:
-            raise InputError(f"{self.path}: class_probs without the array {CLASSES!r} naming their columns")
-        return [str(c) for c in self._npz[CLASSES].reshape(-1)]
+                          probs, None if probs is None else self.classes)
 
     def _class_probs(self, key: str, k: int, where: str) -> np.ndarray | None:
         """``<key>/class_probs`` checked to be (k, C) probabilities, None when absent."""
         if f"{key}/class_probs" not in self.files:
             return None
+        if self.classes is None:
+            raise InputError(f"{self.path}: class_probs without the array {CLASSES!r} naming their columns")
         probs = self._npz[f"{key}/class_probs"]
-        c = len(self._classes())
+        c = len(self.classes)
         if probs.shape != (k, c):
             raise InputError(f"{where}: class_probs has shape {probs.shape}, expected ({k}, {c}) "
                              f"(one row per mask, one column per class)")
