@@ -53,7 +53,11 @@ class Target:
     def matches(self, name: Name) -> bool:
         """Whether an object named ``name`` (colour, category) is what the target names."""
         colour, category = name
-        return category == self.category and (self.colour is None or colour == self.colour)
+        return category == self.category and self.has_colour(colour)
+
+    def has_colour(self, colour: str | None) -> bool:
+        """Whether an object of colour name ``colour`` has the target's colour (any, without one)."""
+        return self.colour is None or colour == self.colour
 
 
 def parse_target(text: str, categories: list[str], *, option: str = "--target") -> Target:
@@ -120,7 +124,7 @@ def select_detection(target: Target, detections: Detections, names: list[Name]) 
     when they carry class probabilities, else by :func:`select` (module docstring)."""
     if detections.class_probs is None:
         return select(target, names)
-    found = tuple(j for j, (colour, _) in enumerate(names) if target.colour in (None, colour))
+    found = tuple(j for j, (colour, _) in enumerate(names) if target.has_colour(colour))
     classes = list(detections.classes or [])
     probs = (detections.class_probs[list(found), classes.index(target.category)] if target.category in classes
              else np.zeros(len(found)))
