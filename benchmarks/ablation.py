@@ -1,19 +1,19 @@
 """The paper's Table I / II ablations at laptop scale, and the options beyond the paper: LAC-Net
 variants, same data, same budget.
 
-Variants: RGB-D with per-stage linear fusion (the paper's model), RGB only, depth only, RGB-D
-fused once by a 1x1 conv after the backbones, RGB-D as one 6-channel backbone; then the paper's
-model with one option beyond the paper turned on (``lacnet.presets.Schedule``): the visible
-mask at every decoder scale, bilinear logits, union with the fed visible mask, BCE + Dice,
-hidden pixels weighted 3; ``cpu-small`` as shipped (its four options on) and ``cpu-small`` with
-hidden pixels weighted 3 as well. Each is trained with the ``cpu-small`` schedule, the paper's
-options otherwise, for ``--steps`` steps on the demo's training scenes and evaluated on its
-held-out scenes (ground-truth visible masks). The union with the visible mask acts at
-prediction only, so that row evaluates the paper model's checkpoint with the union instead of
-training again. With ``--seeds N`` the demo's data and the initialisation are drawn N times
-(seeds 0, 10, 20, ...: the scenes of ``amodal demo --seed S``, seen instances in training,
-seen and unseen held out) and the table prints mean +- sample standard deviation of mIoU full /
-occ over them. The demo's own budget is ``--steps 600``.
+Variants: RGB-D with per-stage linear fusion (the paper's model), RGB only, depth only, RGB-D fused
+once by a 1x1 conv after the backbones, RGB-D as one 6-channel backbone; then the paper's model
+with one option beyond the paper turned on (``lacnet.presets.Schedule``): the visible mask at every
+decoder scale, bilinear logits, union with the fed visible mask, BCE + Dice, hidden pixels weighted
+3; ``cpu-small`` as shipped (all five options on, hidden pixels weighted 2) and ``cpu-small`` with
+the hidden pixels weighted 1 or 3 instead. Each is trained with the ``cpu-small`` schedule, the
+paper's options otherwise, for ``--steps`` steps on the demo's training scenes and evaluated on its
+held-out scenes (ground-truth visible masks). The union with the visible mask acts at prediction
+only, so that row evaluates the paper model's checkpoint with the union instead of training again.
+With ``--seeds N`` the demo's data and the initialisation are drawn N times (seeds 0, 10, 20, ...:
+the scenes of ``amodal demo --seed S``, seen instances in training, seen and unseen held out) and
+the table prints mean +- sample standard deviation of mIoU full / occ over them. The demo's own
+budget is ``--steps 600``.
 
     python -m benchmarks.ablation --out ablation [--steps 300] [--seeds 1] [--variants a,b]
 """
@@ -39,6 +39,7 @@ VARIANTS = {"rgbd-linear": {}, "rgb": {"modality": "rgb"}, "depth": {"modality":
             "mask-scales": {"mask_scales": True}, "bilinear": {"upsample": "bilinear"},
             "union-visible": {"union_visible": True}, "bce+dice": {"loss": "bce+dice"},
             "hidden-weight-3": {"hidden_weight": 3.0}, "cpu-small": CPU_SMALL_OPTIONS,
+            "cpu-small+hidden-weight-1": CPU_SMALL_OPTIONS | {"hidden_weight": 1.0},
             "cpu-small+hidden-weight-3": CPU_SMALL_OPTIONS | {"hidden_weight": 3.0}}
 PREDICTION_ONLY = {"union-visible": "rgbd-linear"}  # variant -> the trained variant it evaluates
 

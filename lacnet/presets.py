@@ -59,14 +59,17 @@ PAPER = Preset(
 # minutes; with bf16 autocast, which this CPU computes natively (``lacnet.train.amp_settings``),
 # about 0.95 s (16-17 samples/s, 9.7 minutes in the demo). Other jobs on the machine slow it
 # down several times (benchmarks/train.py prints the rates).
-# Its options beyond the paper (mask at every decoder scale, bilinear logits, BCE + Dice, union
-# with the visible mask) together took the demo's held-out mIoU full / occ from 71.1 / 23.5 (the
-# paper's options, same data, budget and seed) to 82.3 / 27.0. Hidden pixels weighted 3
-# on top gave, over three seeds, mIoU occ +0.9 and 11 more Good grasps of 120 but mIoU full -1.4
-# and lower per-image mask scores, so the weight stays 1; README, "What the demo shows".
+# Four of its options beyond the paper (mask at every decoder scale, bilinear logits, BCE + Dice,
+# union with the visible mask) together took the demo's held-out mIoU full / occ from 71.1 / 23.5
+# (the paper's options, same data, budget and seed) to 82.3 / 27.0. The fifth, the hidden-pixel
+# weight, trades full masks for hidden parts and grasp points: over three seeds, weight 1 / 2 / 3
+# gave mIoU full 82.9 / 82.1 / 81.5, occ 25.6 / 26.2 / 26.5 and 41 / 46 / 52 Good grasps of 120.
+# Weight 2 is the one that keeps both mIoU leads over the simple baselines and doubles the
+# visible centre's grasps on those seeds (on three seeds drawn after that choice: both leads, and
+# 1.8x the visible centre's grasps); README, "What the demo shows".
 CPU_SMALL = Preset(
     name="cpu-small", backbone="resnet18", size=128, mask_scales=True, upsample="bilinear", loss="bce+dice",
-    hidden_weight=1.0, union_visible=True, batch_size=16, steps=600, lr=1e-3,
+    hidden_weight=2.0, union_visible=True, batch_size=16, steps=600, lr=1e-3,
     betas=(0.9, 0.95), weight_decay=0.01, warmup_steps=50, checkpoint_every=100,
     val_every=200, val_images=40, log_every=10, num_workers=1)
 
