@@ -79,16 +79,17 @@ RESNET50_FPN = Preset(
 # Sized by measurement on the project's 2-core machine for the demo's 320x240 foam scenes (160
 # scenes x 2 views, 14 classes): a ResNet-18 at half torchvision's width with a 32-channel FPN,
 # images at 192x256, shared heads, batch 2. Fewer pixels and narrower layers let it see more
-# images in the same minutes, which mattered more than model size. With the cores free a step
-# takes about 0.22 s (9 images/s), so the 900 steps take about 3.5 minutes; beside other jobs
-# run it with OMP_NUM_THREADS=1 (about 6.5 images/s; two OpenMP threads on busy cores are
-# several times slower). Held-out visible-mask F@.75 of the demo's data: about 40 % at score
-# 0.5, 48 % at 0.3 (benchmarks/segment.py prints the rates).
+# images in the same minutes, which mattered more than model size. 128 RoIs per image from 300
+# proposals (instead of 64 from 150) make a step about 1.2x dearer; at equal time (1,030 steps
+# against 1,200) they raised held-out F@.75 at score 0.5 on the demo's seeds 0 / 10 / 20 from
+# 48.1 / 52.4 / 49.9 to 52.0 / 53.0 / 53.2 %, overlap F +0.9 / -2.9 / +1.9. With the cores free a
+# step takes 0.25-0.3 s; beside other jobs run it with OMP_NUM_THREADS=1 (two OpenMP threads on
+# busy cores are several times slower). benchmarks/segment.py prints the rates.
 CPU_SMALL = Preset(
     name="cpu-small", backbone="resnet18", backbone_width=32, fpn_channels=32, anchor_sizes=(16, 32, 64, 128, 256),
     box_head_dim=256, mask_head_channels=32, shared_heads=True, min_size=192, max_size=256,
-    rpn_pre_nms_train=300, rpn_post_nms_train=150, rpn_pre_nms_test=300, rpn_post_nms_test=100,
-    rpn_batch_per_image=128, box_batch_per_image=64, detections_per_image=30,
+    rpn_pre_nms_train=300, rpn_post_nms_train=300, rpn_pre_nms_test=300, rpn_post_nms_test=100,
+    rpn_batch_per_image=128, box_batch_per_image=128, detections_per_image=30,
     batch_size=2, steps=900, lr=2e-3, weight_decay=1e-4, warmup_steps=30, grad_clip=10.0,
     checkpoint_every=100, log_every=10, val_every=1_000, val_images=24, num_workers=0)
 
