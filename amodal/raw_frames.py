@@ -35,13 +35,13 @@ class ChainPlan:
     target_trials: int
 
 
-# 1,030 steps of batch 2 (6.4 epochs of the 320 training images) take about 5 minutes on two
-# free cores, most of the stage's budget; they cost what 1,200 steps of the preset's earlier 64
-# RoIs per image did (segment.presets). Steps matter more than the step's size here: 840 steps of
-# 256 RoIs (again equal time) gave F@.75 40 % on seed 0's held-out scenes, against 48 % for the
-# 1,200 steps and 52 % for these. A target the detections do not name costs no simulation, so 60
+# The preset's 1,030 steps of batch 2 take about 5 minutes on two free cores, most of the stage's
+# budget; they cost what 1,200 steps of the preset's earlier 64 RoIs per image did
+# (segment.presets). Steps matter more than the step's size here: 840 steps of 256 RoIs (again
+# equal time) gave F@.75 40 % on seed 0's held-out scenes, against 48 % for the 1,200 steps and
+# 52 % for these. A target the detections do not name costs no simulation, so 60
 # targets cost little more than 30 and give the chain more found targets to be compared on.
-FULL_CHAIN = ChainPlan(segment_steps=1030, segment_batch=None, target_trials=60)
+FULL_CHAIN = ChainPlan(segment_steps=None, segment_batch=None, target_trials=60)
 QUICK_CHAIN = ChainPlan(segment_steps=2, segment_batch=2, target_trials=2)
 
 

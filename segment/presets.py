@@ -84,13 +84,14 @@ RESNET50_FPN = Preset(
 # against 1,200) they raised held-out F@.75 at score 0.5 on the demo's seeds 0 / 10 / 20 from
 # 48.1 / 52.4 / 49.9 to 52.0 / 53.0 / 53.2 %, overlap F +0.9 / -2.9 / +1.9. With the cores free a
 # step takes 0.25-0.3 s; beside other jobs run it with OMP_NUM_THREADS=1 (two OpenMP threads on
-# busy cores are several times slower). benchmarks/segment.py prints the rates.
+# busy cores are several times slower). benchmarks/segment.py prints the rates. The 1,030 steps
+# are the demo's (6.4 epochs of its 320 training images, about 5 minutes on two free cores).
 CPU_SMALL = Preset(
     name="cpu-small", backbone="resnet18", backbone_width=32, fpn_channels=32, anchor_sizes=(16, 32, 64, 128, 256),
     box_head_dim=256, mask_head_channels=32, shared_heads=True, min_size=192, max_size=256,
     rpn_pre_nms_train=300, rpn_post_nms_train=300, rpn_pre_nms_test=300, rpn_post_nms_test=100,
     rpn_batch_per_image=128, box_batch_per_image=128, detections_per_image=30,
-    batch_size=2, steps=900, lr=2e-3, weight_decay=1e-4, warmup_steps=30, grad_clip=10.0,
+    batch_size=2, steps=1_030, lr=2e-3, weight_decay=1e-4, warmup_steps=30, grad_clip=10.0,
     checkpoint_every=100, log_every=10, val_every=1_000, val_images=24, num_workers=0)
 
 PRESETS = {p.name: p for p in (CPU_SMALL, RESNET50_FPN)}
