@@ -1,10 +1,12 @@
 """`amodal demo --quick` runs every stage on tiny data and writes the report; a rerun reuses it;
-benchmarks.demo_seeds reads its folder and judges claims over seeds."""
+benchmarks.demo_seeds reads its folder and judges claims over seeds; benchmarks.text_targets
+replays every held-out target of it."""
 import json
 
 import pytest
 
 from amodal.cli import main
+from benchmarks import text_targets
 from benchmarks.demo_seeds import read_run, table, verdicts
 
 
@@ -45,6 +47,13 @@ def test_quick_demo_writes_the_report_and_resumes(tmp_path, capsys):
     other = read_run(out, "other")
     assert other["miou"]["lacnet"] == runs[0]["miou"]["convex-hull"]
     assert other["good"]["lacnet"] == runs[0]["good"]["convex-hull"]
+    capsys.readouterr()
+    text_targets.main([str(out)])
+    printed = capsys.readouterr().out
+    every = json.loads((out / "grasp/all-targets-chain.json").read_text())
+    first = json.loads((out / "grasp/target-chain.json").read_text())
+    assert len(every["trials"]) > len(first["trials"]) and (out / "grasp/all-targets-detected-visible.json").exists()
+    assert f"| {out} | {len(every['trials'])} | " in printed and "| pooled | " in printed
 
 
 def fake_run(seed: int, lacnet: float, hull: float) -> dict:
@@ -65,3 +74,25 @@ def test_seed_claims_hold_only_when_the_mean_lead_passes_the_spread():
         assert "per-seed lead (1.0) **holds**" in line and "scores (7.0) **not shown**" in line
     behind = [fake_run(s, 70.0, 76.0) for s in range(3)]
     assert all("lead -6.0" in line and line.count("**not shown**") == 2 for line in verdicts(behind))
+
+
+def target_trial(key: tuple, outcome: str, occluded: float, named: bool = True) -> dict:
+    """A text-target trial as benchmarks.text_targets reads it (key prefixed with the seed), the
+    detections naming the target or nothing."""
+    return {"key": key, "instance_id": 1, "outcome": outcome, "occluded_rate": occluded,
+            "detection": 0 if named else None, "detection_instance_id": 1 if named else None}
+
+
+def test_text_targets_pool_the_runs_and_count_the_hidden_named_targets():
+    def run(seed, chain_outcome, visible_outcome):
+        rows = {}
+        for source, outcome in ((text_targets.CHAIN, chain_outcome), (text_targets.DETECTED_VISIBLE, visible_outcome)):
+            rows[source] = [target_trial((seed, "a"), outcome, 0.5), target_trial((seed, "b"), "Good", 0.1),
+                            target_trial((seed, "c"), "Fail", 0.6, named=False)]
+        return rows
+    lines = text_targets.table([("r0", run(0, "Good", "Fail")), ("r1", run(10, "Good", "Poor")),
+                                ("r2", run(20, "Fail", "Good"))]).splitlines()
+    assert len(lines) == 6
+    assert lines[2] == "| r0 | 3 | 2 / 1 | 1 / 0 | 1 | 1 | 1 / 0 | 1 / 0 | 1 |"
+    assert lines[4] == "| r2 | 3 | 1 / 2 | 0 / 1 | 1 | 1 | 0 / 1 | 0 / 1 | 1 |"
+    assert lines[5] == "| pooled | 9 | 5 / 4 | 2 / 1 | 1 | 3 | 2 / 1 | 2 / 1 | 1 |"

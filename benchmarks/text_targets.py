@@ -1,0 +1,89 @@
+"""The raw-frame chain's text-target grasps on EVERY held-out target of finished demo runs (the
+demo replays only the first 60): the chain (segmenter -> LAC-Net -> amodal centre) against the
+visible centre of the same detections, per seed and pooled over the seeds, with the exact sign
+test on Good vs not, over all targets and over the targets the detections named correctly that
+are at least a quarter hidden (where the two points can differ).
+
+    python -m benchmarks.text_targets demo-0 demo-10 demo-20
+
+Each argument is the ``--out`` folder of a finished ``amodal demo --seed S``. Its two replays
+(``--target each`` on the held-out scenes, the demo's own segmenter detections and LAC-Net;
+about 8 minutes for a demo's ~470 targets on two cores, two replays at a time) are written to
+``grasp/all-targets-chain.json`` and ``grasp/all-targets-detected-visible.json`` in the folder
+and reused when present.
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import logging
+from pathlib import Path
+
+import numpy as np
+
+from amodal.demo import GraspJob, replay_jobs
+from amodal.raw_frames import CHAIN, DETECTED_VISIBLE
+from evaluation.compare import paired, sign_test
+from grasp import ReplayConfig
+
+SOURCES = (CHAIN, DETECTED_VISIBLE)
+HIDDEN = 0.25  # occluded rate from which a target counts as hidden
+
+
+def replays(folder: Path) -> dict[str, list[dict]]:
+    """``{source: trials}`` of the chain and the visible centre on every held-out target of the
+    demo folder ``folder`` (module docstring), each trial's key prefixed with the run's seed."""
+    segmenter, found = folder / "segment/checkpoint.pt", folder / "segment/heldout-detections.npz"
+    for path in (folder / "run/checkpoint.pt", found, folder / "run/config.json"):
+        if not path.is_file():
+            raise SystemExit(f"{path}: missing; is {folder} a finished `amodal demo --out` folder?")
+    seed = json.loads((folder / "run/config.json").read_text())["seed"]
+    config = ReplayConfig(target="each", scene="multi")
+    named = f"segmenter:{segmenter}"
+    jobs = {f"all-targets-{CHAIN}": GraspJob(str(folder / "run/checkpoint.pt"), config, str(found), named),
+            f"all-targets-{DETECTED_VISIBLE}": GraspJob("visible", config, str(found), named)}
+    reports = replay_jobs(folder / "grasp", folder / "data/heldout", jobs)
+    return {source: [{**t, "key": (seed, t["key"])} for t in reports[f"all-targets-{source}"]["trials"]]
+            for source in SOURCES}
+
+
+def hidden_and_named(trials: list[dict]) -> list[dict]:
+    """The trials whose target is at least ``HIDDEN`` occluded and which the detections named."""
+    return [t for t in trials if t["occluded_rate"] >= HIDDEN and t.get("detection") is not None
+            and t.get("detection_instance_id") == t["instance_id"]]
+
+
+def comparison(chain: list[dict], visible: list[dict]) -> str:
+    """``trials, Good chain / visible, discordant pairs and the sign test's p`` of paired trials."""
+    a, b = paired(chain, visible, "outcome")
+    wins, losses, p = sign_test(a == "Good", b == "Good")
+    return (f"{len(a)} | {int(np.sum(a == 'Good'))} / {int(np.sum(b == 'Good'))} | {wins} / {losses} | "
+            f"{p:.2g}")
+
+
+def table(runs: list[tuple[str, dict[str, list[dict]]]]) -> str:
+    """The markdown table: one row per run and one pooled, for all targets and the hidden ones."""
+    rows = ["| run | trials | Good: chain / visible centre | only chain / only visible Good | sign test p | "
+            f"named, >= {HIDDEN:.0%} hidden: trials | Good | only chain / only visible | p |",
+            "|" + "---|" * 9]
+    pooled = {s: [t for _, r in runs for t in r[s]] for s in SOURCES}
+    for name, r in [*runs, ("pooled", pooled)]:
+        hidden = [hidden_and_named(r[s]) for s in SOURCES]
+        rows.append(f"| {name} | {comparison(r[CHAIN], r[DETECTED_VISIBLE])} | {comparison(*hidden)} |")
+    return "\n".join(rows)
+
+
+def main(argv: list[str] | None = None) -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("runs", nargs="+", type=Path, help="finished `amodal demo --out` folders, one per seed")
+    args = parser.parse_args(argv)
+    logging.basicConfig(level=logging.INFO, format="%(message)s")
+    runs = [(str(folder), replays(folder)) for folder in args.runs]
+    print("Text-target grasps on every held-out target: segmenter -> LAC-Net amodal centre (chain) vs "
+          "segmenter -> visible centre")
+    print()
+    print(table(runs))
+
+
+if __name__ == "__main__":
+    main()
