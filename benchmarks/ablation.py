@@ -5,11 +5,13 @@ Variants: RGB-D with per-stage linear fusion (the paper's model), RGB only, dept
 once by a 1x1 conv after the backbones, RGB-D as one 6-channel backbone; then the paper's model
 with one option beyond the paper turned on (``lacnet.presets.Schedule``): the visible mask at every
 decoder scale, bilinear logits, union with the fed visible mask, BCE + Dice, hidden pixels weighted
-3; ``cpu-small`` as shipped (all five options on, hidden pixels weighted 2) and ``cpu-small`` with
+3, averaging with the mirror image; ``cpu-small`` as shipped (all six options on, hidden pixels weighted 2) and ``cpu-small`` with
 the hidden pixels weighted 1 or 3 instead. Each is trained with the ``cpu-small`` schedule, the
 paper's options otherwise, for ``--steps`` steps on the demo's training scenes and evaluated on its
-held-out scenes (ground-truth visible masks). The union with the visible mask acts at prediction
-only, so that row evaluates the paper model's checkpoint with the union instead of training again.
+held-out scenes (ground-truth visible masks). The union with the visible mask and the mirror-image
+average act at prediction only, so their rows evaluate the paper model's checkpoint with the option
+instead of training again, and ``cpu-small-no-flip`` evaluates the ``cpu-small`` checkpoint without
+the average.
 With ``--seeds N`` the demo's data and the initialisation are drawn N times (seeds 0, 10, 20, ...:
 the scenes of ``amodal demo --seed S``, seen instances in training, seen and unseen held out) and
 the table prints mean +- sample standard deviation of mIoU full / occ over them. The demo's own
@@ -37,11 +39,14 @@ CPU_SMALL_OPTIONS = {name: getattr(CPU_SMALL, name) for name in PAPER_OPTIONS}
 VARIANTS = {"rgbd-linear": {}, "rgb": {"modality": "rgb"}, "depth": {"modality": "depth"},
             "rgbd-conv1x1": {"fusion": "conv1x1"}, "rgbd-concat6": {"fusion": "concat6"},
             "mask-scales": {"mask_scales": True}, "bilinear": {"upsample": "bilinear"},
-            "union-visible": {"union_visible": True}, "bce+dice": {"loss": "bce+dice"},
+            "union-visible": {"union_visible": True}, "flip-average": {"flip_average": True},
+            "bce+dice": {"loss": "bce+dice"},
             "hidden-weight-3": {"hidden_weight": 3.0}, "cpu-small": CPU_SMALL_OPTIONS,
+            "cpu-small-no-flip": CPU_SMALL_OPTIONS | {"flip_average": False},
             "cpu-small+hidden-weight-1": CPU_SMALL_OPTIONS | {"hidden_weight": 1.0},
             "cpu-small+hidden-weight-3": CPU_SMALL_OPTIONS | {"hidden_weight": 3.0}}
-PREDICTION_ONLY = {"union-visible": "rgbd-linear"}  # variant -> the trained variant it evaluates
+# variant -> the trained variant it evaluates
+PREDICTION_ONLY = {"union-visible": "rgbd-linear", "flip-average": "rgbd-linear", "cpu-small-no-flip": "cpu-small"}
 
 
 def trained(out: Path, name: str, seed: int, steps: int, train_m: Path) -> Path:
@@ -60,7 +65,8 @@ def run_variant(out: Path, name: str, seed: int, steps: int, train_m: Path, held
     report_path = out / f"eval/seed{seed}/{name}.json"
     if not report_path.exists():
         checkpoint = trained(out, PREDICTION_ONLY.get(name, name), seed, steps, train_m)
-        predictor = load_predictor(checkpoint, union_visible=VARIANTS[name].get("union_visible"))
+        predictor = load_predictor(checkpoint, union_visible=VARIANTS[name].get("union_visible"),
+                                   flip_average=VARIANTS[name].get("flip_average"))
         report = evaluate(heldout_m, predictor, name=f"{checkpoint} ({name})")
         atomic.write_json(report_path, report)
     return json.loads(report_path.read_text())["instance"]

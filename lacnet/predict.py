@@ -39,18 +39,20 @@ class CheckpointPredictor:
     ``crop_box="amodal"`` crops about the sample's ground-truth amodal boxes (a published
     protocol that leaks the answer); then ``visible`` row k must be instance k of ``sample``.
     ``union_visible`` adds each given visible mask to its amodal mask (an option beyond the
-    paper, taken from the checkpoint). ``record`` is what reports store of it (filled in by
+    paper, taken from the checkpoint); ``flip_average`` averages each crop's amodal probability
+    with its mirror image's (``lacnet.presets.Schedule``). ``record`` is what reports store of it (filled in by
     :func:`load_predictor`). A call runs the model in eval mode and leaves it in the mode it found.
     """
 
     def __init__(self, model: LACNet, *, size: int, crop_box: str = "visible",
                  device: str | torch.device = "cpu", batch_size: int = 16, union_visible: bool = False,
-                 record: dict | None = None) -> None:
+                 flip_average: bool = False, record: dict | None = None) -> None:
         check_crop_box(crop_box)
         self.model, self.size, self.crop_box = model, size, crop_box
         self.device, self.batch_size, self.union_visible = torch.device(device), batch_size, union_visible
+        self.flip_average = flip_average
         self.record = {"crop_box": crop_box, "device": str(device), "union_visible": union_visible,
-                       **(record or {})}
+                       "flip_average": flip_average, **(record or {})}
 
     def boxes(self, sample: manifests.Sample, visible: np.ndarray) -> np.ndarray:
         """(N, 4) crop boxes: of the given visible masks, or the sample's amodal boxes."""
@@ -87,28 +89,36 @@ class CheckpointPredictor:
             rgb = np.stack([normalise_rgb(sample.rgb, windows[k], self.size) for k in rows])
             depth = np.stack([normalise_depth(sample.depth, windows[k], self.size) for k in rows])
             fed = np.stack([resize_mask(visible[k], windows[k], self.size)[None] for k in rows])
-            logits = self.model(*(torch.from_numpy(a).to(self.device, torch.float32)
-                                  .contiguous(memory_format=torch.channels_last)
-                                  for a in (rgb, depth, fed.astype(np.float32))))["amodal"]
-            probs = torch.sigmoid(logits.float())[:, 0].cpu().numpy()
-            for k, prob in zip(rows, probs):
+            inputs = [torch.from_numpy(a).to(self.device, torch.float32) for a in (rgb, depth, fed.astype(np.float32))]
+            probs = self.probabilities(inputs)
+            if self.flip_average:
+                probs = (probs + self.probabilities([x.flip(-1) for x in inputs]).flip(-1)) / 2
+            for k, prob in zip(rows, probs.cpu().numpy()):
                 out[k] = paste_back(prob, windows[k], sample.height, sample.width)
+
+    def probabilities(self, inputs: list[torch.Tensor]) -> torch.Tensor:
+        """(B, S, S) amodal probabilities of a batch of (rgb, depth, fed visible mask) crops."""
+        logits = self.model(*(x.contiguous(memory_format=torch.channels_last) for x in inputs))["amodal"]
+        return torch.sigmoid(logits.float())[:, 0]
 
 
 def load_predictor(path: str | os.PathLike, *, crop_box: str = "visible", device: str = "cpu",
-                   union_visible: bool | None = None) -> CheckpointPredictor:
+                   union_visible: bool | None = None, flip_average: bool | None = None) -> CheckpointPredictor:
     """A :class:`CheckpointPredictor` for the checkpoint at ``path``, uniting with the visible mask
-    as its training config says unless ``union_visible`` is given; InputError naming the file
-    when unusable (:func:`lacnet.checkpoint.load_model`)."""
+    and averaging with the mirror image as its training config says unless ``union_visible`` /
+    ``flip_average`` is given; InputError naming the file when unusable
+    (:func:`lacnet.checkpoint.load_model`)."""
     model, payload = checkpoint.load_model(path)
     config = payload["config"]
     model.to(device=device, memory_format=torch.channels_last)
     log.debug("%s: %s/%s/%s at %d px, step %d", path, config["modality"], config["fusion"],
               config["backbone"], config["size"], payload["step"])
     record = {"checkpoint": str(path), "checkpoint_sha256": sha256_file(path)}
+    chosen = checkpoint.options(config)
     return CheckpointPredictor(model, size=int(config["size"]), crop_box=crop_box, device=device,
-                               union_visible=bool(checkpoint.options(config)["union_visible"] if union_visible is None
-                                                  else union_visible), record=record)
+                               union_visible=bool(chosen["union_visible"] if union_visible is None else union_visible),
+                               flip_average=bool(chosen["flip_average"] if flip_average is None else flip_average),
+                               record=record)
 
 
 def complete_frame(checkpoint_path: str | os.PathLike, frame: manifests.Sample, visible: np.ndarray,

@@ -16,7 +16,9 @@ class Schedule:
     (:class:`lacnet.model.LACNet`); ``loss`` ``"bce"`` (the paper) or ``"bce+dice"`` (plus a soft
     Dice term on the amodal mask); ``hidden_weight``, the BCE weight of the amodal mask's hidden
     pixels (1 = the paper); ``union_visible``, whether prediction adds the fed visible mask to
-    the amodal one (the public code's post-processing).
+    the amodal one (the public code's post-processing); ``flip_average``, whether prediction
+    averages the amodal probabilities of each crop and of its mirror image (flipped left-right,
+    predicted, flipped back): test-time augmentation at twice the model's prediction cost.
     """
 
     backbone: str
@@ -26,6 +28,7 @@ class Schedule:
     loss: str
     hidden_weight: float
     union_visible: bool
+    flip_average: bool
     batch_size: int
     steps: int
     lr: float
@@ -47,7 +50,7 @@ class Preset(Schedule):
 
 
 PAPER_OPTIONS = {"mask_scales": False, "upsample": "nearest", "loss": "bce", "hidden_weight": 1.0,
-                 "union_visible": False}
+                 "union_visible": False, "flip_average": False}
 
 PAPER = Preset(
     name="paper", backbone="resnet50", size=256, **PAPER_OPTIONS, batch_size=32, steps=100_000, lr=3e-4,
@@ -67,9 +70,12 @@ PAPER = Preset(
 # Weight 2 is the one that keeps both mIoU leads over the simple baselines and doubles the
 # visible centre's grasps on those seeds (on three seeds drawn after that choice: both leads, and
 # 1.8x the visible centre's grasps); README, "What the demo shows".
+# The sixth, averaging each crop's prediction with its mirror image's, costs nothing in training
+# and raised held-out mIoU full / occ on all six demo seeds checked (0 to 50: +0.5 to +0.7 / +0.2
+# to +1.3, means +0.6 / +0.7; the figures above are without it).
 CPU_SMALL = Preset(
     name="cpu-small", backbone="resnet18", size=128, mask_scales=True, upsample="bilinear", loss="bce+dice",
-    hidden_weight=2.0, union_visible=True, batch_size=16, steps=600, lr=1e-3,
+    hidden_weight=2.0, union_visible=True, flip_average=True, batch_size=16, steps=600, lr=1e-3,
     betas=(0.9, 0.95), weight_decay=0.01, warmup_steps=50, checkpoint_every=100,
     val_every=200, val_images=40, log_every=10, num_workers=1)
 

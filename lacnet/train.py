@@ -150,7 +150,7 @@ def validate(model: LACNet, config: TrainConfig, device: torch.device) -> dict:
     """Instance mIoU full/occ (percent) over the first ``val_images`` validation images."""
     images = manifests.load(config.val_manifest, config.val_split)
     predictor = CheckpointPredictor(model, size=config.size, crop_box=config.crop_box, device=device,
-                                    union_visible=config.union_visible)
+                                    union_visible=config.union_visible, flip_average=config.flip_average)
     count = min(len(images), config.val_images)
     per_image = []
     for i in progress(range(count), total=count, desc="validate", unit="img"):

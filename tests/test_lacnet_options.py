@@ -31,7 +31,7 @@ def test_the_paper_preset_has_every_option_off():
     assert options({"modality": "rgbd", "upsample": "bilinear"}) == PAPER_OPTIONS | {"upsample": "bilinear"}
     assert options({}) == PAPER_OPTIONS, "a checkpoint made before the options has the paper's layout"
     assert PAPER_OPTIONS == {"mask_scales": False, "upsample": "nearest", "loss": "bce", "hidden_weight": 1.0,
-                             "union_visible": False}
+                             "union_visible": False, "flip_average": False}
 
 
 def test_mask_scales_feeds_the_mask_to_every_decoder_step():
@@ -113,20 +113,46 @@ def test_union_visible_keeps_every_fed_pixel():
     assert not plain.any() and np.array_equal(union, sample.visible_masks)
 
 
+class Halves(nn.Module):
+    """A stand-in that gives the left half of every crop probability ``left`` and the right half
+    ``right``, whatever it sees: not mirror-symmetric unless the two are equal."""
+
+    def __init__(self, left: float, right: float) -> None:
+        super().__init__()
+        self.logits = [float(np.log(p / (1 - p))) for p in (left, right)]
+
+    def forward(self, rgb, depth, visible):
+        logits = torch.full_like(visible, self.logits[1])
+        logits[..., : visible.shape[-1] // 2] = self.logits[0]
+        return {"amodal": logits, "visible": visible}
+
+
+def test_flip_average_averages_a_crop_with_its_mirror_image():
+    sample = synthetic_sample(np.random.default_rng(4), height=60, width=90, key="a")
+    visible = sample.visible_masks
+    plain = CheckpointPredictor(Halves(0.6, 0.2), size=32)(sample, visible)
+    averaged = CheckpointPredictor(Halves(0.6, 0.2), size=32, flip_average=True)(sample, visible)
+    assert plain.any() and not averaged.any(), "0.6 on the left alone; (0.6 + 0.2) / 2 = 0.4 everywhere"
+    both = CheckpointPredictor(Halves(0.9, 0.7), size=32, flip_average=True)(sample, visible)
+    one = CheckpointPredictor(Halves(0.9, 0.7), size=32)(sample, visible)
+    assert np.array_equal(both, one) and one.sum() > plain.sum(), "0.8 everywhere: what either half gives"
+    assert CheckpointPredictor(Halves(0.6, 0.2), size=32, flip_average=True).record["flip_average"] is True
+
+
 def test_options_are_recorded_in_the_checkpoint_and_rebuild_the_model(tmp_path):
     manifest = write_synthetic(tmp_path / "data", images=4, val_images=0)
     assert main(["train", "--manifest", str(manifest), "--preset", "cpu-small", "--size", "32", "--batch-size", "4",
                  "--steps", "2", "--warmup-steps", "1", "--out", str(tmp_path / "run"), "--mask-scales", "on",
-                 "--upsample", "bilinear", "--loss", "bce+dice", "--hidden-weight", "2", "--union-visible", "on"]) == 0
+                 "--upsample", "bilinear", "--loss", "bce+dice", "--hidden-weight", "2", "--union-visible", "on", "--flip-average", "on"]) == 0
     config = json.loads((tmp_path / "run/config.json").read_text())
     assert {k: config[k] for k in PAPER_OPTIONS} == {"mask_scales": True, "upsample": "bilinear", "loss": "bce+dice",
-                                                     "hidden_weight": 2.0, "union_visible": True}
+                                                     "hidden_weight": 2.0, "union_visible": True, "flip_average": True}
     model, _ = load_model(tmp_path / "run/checkpoint.pt")
     assert model.head.amodal.mask_scales and model.upsample == "bilinear"
     predictor = load_predictor(tmp_path / "run/checkpoint.pt")
-    assert predictor.union_visible and predictor.record["union_visible"] is True
-    plain = load_predictor(tmp_path / "run/checkpoint.pt", union_visible=False)
-    assert not plain.union_visible and plain.record["union_visible"] is False
+    assert predictor.union_visible and predictor.record["union_visible"] is True and predictor.flip_average
+    plain = load_predictor(tmp_path / "run/checkpoint.pt", union_visible=False, flip_average=False)
+    assert not plain.union_visible and plain.record["union_visible"] is False and not plain.flip_average
 
 
 def test_bad_option_values_name_the_field(tmp_path):

@@ -49,6 +49,10 @@ def register(sub: argparse._SubParsersAction) -> None:
     parser.add_argument("--union-visible", choices=("on", "off"), default=None,
                         help="at prediction, add the given visible mask to the amodal mask (the public "
                              "code's post-processing; recorded in the checkpoint; default: the preset's)")
+    parser.add_argument("--flip-average", choices=("on", "off"), default=None,
+                        help="at prediction, average each crop's amodal probabilities with those of its "
+                             "mirror image (twice the prediction cost; recorded in the checkpoint; "
+                             "default: the preset's, off in paper)")
     parser.add_argument("--size", type=int, default=None, help="crop side in pixels (default: preset)")
     parser.add_argument("--steps", type=int, default=None, help="optimiser steps (default: preset)")
     parser.add_argument("--batch-size", type=int, default=None,
@@ -97,7 +101,8 @@ def run(args: argparse.Namespace) -> int:
         val_images=args.val_images, log_every=args.log_every, num_workers=args.num_workers,
         device=args.device, amp=not args.no_amp, seed=args.seed,
         mask_scales=on_off(args.mask_scales), upsample=args.upsample, loss=args.loss,
-        hidden_weight=args.hidden_weight, union_visible=on_off(args.union_visible))
+        hidden_weight=args.hidden_weight, union_visible=on_off(args.union_visible),
+        flip_average=on_off(args.flip_average))
     path = train(config, resume=args.resume, stop_after=args.stop_after)
     print(f"wrote {path}")
     return 0
