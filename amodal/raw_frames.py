@@ -16,6 +16,11 @@ import functools
 import logging
 from dataclasses import dataclass
 from pathlib import Path
+from typing import TYPE_CHECKING
+
+if TYPE_CHECKING:
+    from amodal.demo import GraspJob
+    from grasp import ReplayConfig
 
 log = logging.getLogger(__name__)
 
@@ -67,6 +72,16 @@ def detections_file(segmenter: Path, heldout: Path) -> Path:
     return path if path.exists() else predict_manifest(segmenter, heldout, path)
 
 
+def detected_jobs(config: ReplayConfig, *, lacnet: Path, segmenter: Path, found: Path) -> dict[str, GraspJob]:
+    """``{CHAIN: job, DETECTED_VISIBLE: job}``: the grasp replays (``amodal.demo.GraspJob``, replay
+    settings ``config``) of LAC-Net and of the visible centre fed the segmenter's detections file
+    ``found``."""
+    from amodal.demo import GraspJob
+    named = f"segmenter:{segmenter}"
+    return {CHAIN: GraspJob(str(lacnet), config, str(found), named),
+            DETECTED_VISIBLE: GraspJob("visible", config, str(found), named)}
+
+
 def run_chain(out: Path, *, heldout: Path, lacnet: Path, segmenter: Path, plan: ChainPlan) -> dict:
     """Evaluation with detected visible masks and text-target grasps; ``{"detected": {method:
     report}, "targets": {source: replay report}}``."""
@@ -83,7 +98,6 @@ def run_chain(out: Path, *, heldout: Path, lacnet: Path, segmenter: Path, plan: 
                 for name, method in methods.items()}
     config = ReplayConfig(target="each", scene="multi", trials=plan.target_trials)
     jobs = {TRUTH: GraspJob(GROUND_TRUTH, config),  # the longest (every target found): started first
-            CHAIN: GraspJob(str(lacnet), config, str(found), named),
-            DETECTED_VISIBLE: GraspJob("visible", config, str(found), named)}
+            **detected_jobs(config, lacnet=lacnet, segmenter=segmenter, found=found)}
     targets = replay_jobs(out / "grasp", heldout, {f"target-{name}": job for name, job in jobs.items()})
     return {"detected": detected, "targets": {n: targets[f"target-{n}"] for n in (CHAIN, DETECTED_VISIBLE, TRUTH)}}

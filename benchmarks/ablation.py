@@ -5,13 +5,13 @@ Variants: RGB-D with per-stage linear fusion (the paper's model), RGB only, dept
 once by a 1x1 conv after the backbones, RGB-D as one 6-channel backbone; then the paper's model
 with one option beyond the paper turned on (``lacnet.presets.Schedule``): the visible mask at every
 decoder scale, bilinear logits, union with the fed visible mask, BCE + Dice, hidden pixels weighted
-3, averaging with the mirror image; ``cpu-small`` as shipped (all six options on, hidden pixels weighted 2) and ``cpu-small`` with
-the hidden pixels weighted 1 or 3 instead. Each is trained with the ``cpu-small`` schedule, the
-paper's options otherwise, for ``--steps`` steps on the demo's training scenes and evaluated on its
-held-out scenes (ground-truth visible masks). The union with the visible mask and the mirror-image
-average act at prediction only, so their rows evaluate the paper model's checkpoint with the option
-instead of training again, and ``cpu-small-no-flip`` evaluates the ``cpu-small`` checkpoint without
-the average.
+3, averaging with the mirror image; ``cpu-small`` as shipped (all six options on, hidden pixels
+weighted 2) and ``cpu-small`` with the hidden pixels weighted 1 or 3 instead. Each is trained with
+the ``cpu-small`` schedule, the paper's options otherwise, for ``--steps`` steps on the demo's
+training scenes and evaluated on its held-out scenes (ground-truth visible masks). The union with
+the visible mask and the mirror-image average act at prediction only, so their rows evaluate the
+paper model's checkpoint with the option instead of training again, and ``cpu-small-no-flip``
+evaluates the ``cpu-small`` checkpoint without the average.
 With ``--seeds N`` the demo's data and the initialisation are drawn N times (seeds 0, 10, 20, ...:
 the scenes of ``amodal demo --seed S``, seen instances in training, seen and unseen held out) and
 the table prints mean +- sample standard deviation of mIoU full / occ over them. The demo's own
@@ -46,7 +46,8 @@ VARIANTS = {"rgbd-linear": {}, "rgb": {"modality": "rgb"}, "depth": {"modality":
             "cpu-small+hidden-weight-1": CPU_SMALL_OPTIONS | {"hidden_weight": 1.0},
             "cpu-small+hidden-weight-3": CPU_SMALL_OPTIONS | {"hidden_weight": 3.0}}
 # variant -> the trained variant it evaluates
-PREDICTION_ONLY = {"union-visible": "rgbd-linear", "flip-average": "rgbd-linear", "cpu-small-no-flip": "cpu-small"}
+PREDICTION_ONLY = {"union-visible": "rgbd-linear", "flip-average": "rgbd-linear",
+                   "cpu-small-no-flip": "cpu-small"}
 
 
 def trained(out: Path, name: str, seed: int, steps: int, train_m: Path) -> Path:

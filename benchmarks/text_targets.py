@@ -21,8 +21,8 @@ from pathlib import Path
 
 import numpy as np
 
-from amodal.demo import GraspJob, replay_jobs
-from amodal.raw_frames import CHAIN, DETECTED_VISIBLE
+from amodal.demo import replay_jobs
+from amodal.raw_frames import CHAIN, DETECTED_VISIBLE, detected_jobs
 from evaluation.compare import paired, sign_test
 from grasp import ReplayConfig
 
@@ -38,11 +38,10 @@ def replays(folder: Path) -> dict[str, list[dict]]:
         if not path.is_file():
             raise SystemExit(f"{path}: missing; is {folder} a finished `amodal demo --out` folder?")
     seed = json.loads((folder / "run/config.json").read_text())["seed"]
-    config = ReplayConfig(target="each", scene="multi")
-    named = f"segmenter:{segmenter}"
-    jobs = {f"all-targets-{CHAIN}": GraspJob(str(folder / "run/checkpoint.pt"), config, str(found), named),
-            f"all-targets-{DETECTED_VISIBLE}": GraspJob("visible", config, str(found), named)}
-    reports = replay_jobs(folder / "grasp", folder / "data/heldout", jobs)
+    jobs = detected_jobs(ReplayConfig(target="each", scene="multi"), lacnet=folder / "run/checkpoint.pt",
+                         segmenter=segmenter, found=found)
+    reports = replay_jobs(folder / "grasp", folder / "data/heldout",
+                          {f"all-targets-{source}": job for source, job in jobs.items()})
     return {source: [{**t, "key": (seed, t["key"])} for t in reports[f"all-targets-{source}"]["trials"]]
             for source in SOURCES}
 

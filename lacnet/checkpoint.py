@@ -6,8 +6,8 @@ Contents (a dict)::
     format_version  1
     config          the full training config (``lacnet.train.TrainConfig`` as a dict); the model
                     is rebuilt from its ``MODEL_FIELDS`` and its options beyond the paper
-                    (``mask_scales``, ``upsample``, ``union_visible``, ``flip_average``; absent in checkpoints made
-                    before them = the paper's layout)
+                    (``mask_scales``, ``upsample``, ``union_visible``, ``flip_average``; absent
+                    in checkpoints made before them = the paper's layout)
     config_hash     sha256 of the config fields that change results (see ``config_hash``)
     backbone_init   "random" or "sha256:<hex>" of the ImageNet state-dict file used at step 0
     step            optimiser steps done

@@ -40,8 +40,8 @@ class CheckpointPredictor:
     protocol that leaks the answer); then ``visible`` row k must be instance k of ``sample``.
     ``union_visible`` adds each given visible mask to its amodal mask (an option beyond the
     paper, taken from the checkpoint); ``flip_average`` averages each crop's amodal probability
-    with its mirror image's (``lacnet.presets.Schedule``). ``record`` is what reports store of it (filled in by
-    :func:`load_predictor`). A call runs the model in eval mode and leaves it in the mode it found.
+    with its mirror image's (``lacnet.presets.Schedule``). ``record`` is what reports store of it
+    (filled in by :func:`load_predictor`). A call runs the model in eval mode and leaves it in the mode it found.
     """
 
     def __init__(self, model: LACNet, *, size: int, crop_box: str = "visible",
@@ -89,7 +89,8 @@ class CheckpointPredictor:
             rgb = np.stack([normalise_rgb(sample.rgb, windows[k], self.size) for k in rows])
             depth = np.stack([normalise_depth(sample.depth, windows[k], self.size) for k in rows])
             fed = np.stack([resize_mask(visible[k], windows[k], self.size)[None] for k in rows])
-            inputs = [torch.from_numpy(a).to(self.device, torch.float32) for a in (rgb, depth, fed.astype(np.float32))]
+            inputs = [torch.from_numpy(a).to(self.device, torch.float32)
+                      for a in (rgb, depth, fed.astype(np.float32))]
             probs = self.probabilities(inputs)
             if self.flip_average:
                 probs = (probs + self.probabilities([x.flip(-1) for x in inputs]).flip(-1)) / 2

@@ -143,7 +143,8 @@ def test_options_are_recorded_in_the_checkpoint_and_rebuild_the_model(tmp_path):
     manifest = write_synthetic(tmp_path / "data", images=4, val_images=0)
     assert main(["train", "--manifest", str(manifest), "--preset", "cpu-small", "--size", "32", "--batch-size", "4",
                  "--steps", "2", "--warmup-steps", "1", "--out", str(tmp_path / "run"), "--mask-scales", "on",
-                 "--upsample", "bilinear", "--loss", "bce+dice", "--hidden-weight", "2", "--union-visible", "on", "--flip-average", "on"]) == 0
+                 "--upsample", "bilinear", "--loss", "bce+dice", "--hidden-weight", "2", "--union-visible", "on",
+                 "--flip-average", "on"]) == 0
     config = json.loads((tmp_path / "run/config.json").read_text())
     assert {k: config[k] for k in PAPER_OPTIONS} == {"mask_scales": True, "upsample": "bilinear", "loss": "bce+dice",
                                                      "hidden_weight": 2.0, "union_visible": True, "flip_average": True}
