@@ -43,12 +43,17 @@ def target_table(targets: dict[str, dict]) -> str:
     return "\n".join(lines) + "\n"
 
 
+def names_target(trial: dict) -> bool:
+    """Whether the detections chose the target's own object in a text-target trial."""
+    return trial.get("detection") is not None and trial["detection_instance_id"] == trial["instance_id"]
+
+
 def target_choices(report: dict) -> str:
     """How often the detections named the right object, another one or none (the chain and the
     visible centre share the detections, so the same counts hold for both)."""
     trials = report["trials"]
     chosen = [t for t in trials if t.get("detection") is not None]
-    right = sum(t["detection_instance_id"] == t["instance_id"] for t in chosen)
+    right = sum(names_target(t) for t in chosen)
     return (f"The detections name the target's own object in {right} of {len(trials)} trials, another object in "
             f"{len(chosen) - right}, none in {len(trials) - len(chosen)} (target not found or ambiguous); a "
             f"segmenter's detections are chosen by class probability (docs/METRICS.md).\n")

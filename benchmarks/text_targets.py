@@ -15,7 +15,6 @@ and reused when present.
 from __future__ import annotations
 
 import argparse
-import json
 import logging
 from pathlib import Path
 
@@ -23,6 +22,8 @@ import numpy as np
 
 from amodal.demo import replay_jobs
 from amodal.raw_frames import CHAIN, DETECTED_VISIBLE, detected_jobs
+from amodal.report_chain import names_target
+from benchmarks.demo_seeds import report
 from evaluation.compare import paired, sign_test
 from grasp import ReplayConfig
 
@@ -34,10 +35,10 @@ def replays(folder: Path) -> dict[str, list[dict]]:
     """``{source: trials}`` of the chain and the visible centre on every held-out target of the
     demo folder ``folder`` (module docstring), each trial's key prefixed with the run's seed."""
     segmenter, found = folder / "segment/checkpoint.pt", folder / "segment/heldout-detections.npz"
-    for path in (folder / "run/checkpoint.pt", found, folder / "run/config.json"):
+    seed = report(folder, "run", "config.json")["seed"]
+    for path in (folder / "run/checkpoint.pt", found):
         if not path.is_file():
             raise SystemExit(f"{path}: missing; is {folder} a finished `amodal demo --out` folder?")
-    seed = json.loads((folder / "run/config.json").read_text())["seed"]
     jobs = detected_jobs(ReplayConfig(target="each", scene="multi"), lacnet=folder / "run/checkpoint.pt",
                          segmenter=segmenter, found=found)
     reports = replay_jobs(folder / "grasp", folder / "data/heldout",
@@ -48,8 +49,7 @@ def replays(folder: Path) -> dict[str, list[dict]]:
 
 def hidden_and_named(trials: list[dict]) -> list[dict]:
     """The trials whose target is at least ``HIDDEN`` occluded and which the detections named."""
-    return [t for t in trials if t["occluded_rate"] >= HIDDEN and t.get("detection") is not None
-            and t.get("detection_instance_id") == t["instance_id"]]
+    return [t for t in trials if t["occluded_rate"] >= HIDDEN and names_target(t)]
 
 
 def comparison(chain: list[dict], visible: list[dict]) -> str:
