@@ -30,6 +30,7 @@ import numpy as np
 
 from amodal.demo import FULL, scene_data
 from evaluation import evaluate
+from evaluation.predictor import made_by
 from lacnet.predict import load_predictor
 from lacnet.presets import CPU_SMALL, PAPER_OPTIONS
 from lacnet.train import TrainConfig, logged_steps, train
@@ -62,15 +63,17 @@ def trained(out: Path, name: str, seed: int, steps: int, train_m: Path) -> Path:
 
 
 def run_variant(out: Path, name: str, seed: int, steps: int, train_m: Path, heldout_m: Path) -> dict:
-    """Train (or reuse) and evaluate one variant on the demo data of ``seed``; its instance scores."""
+    """Train (or reuse) and evaluate one variant on the demo data of ``seed``; its instance scores.
+    A saved report is reused only when it records the same checkpoint and prediction options."""
     report_path = out / f"eval/seed{seed}/{name}.json"
-    if not report_path.exists():
-        checkpoint = trained(out, PREDICTION_ONLY.get(name, name), seed, steps, train_m)
-        predictor = load_predictor(checkpoint, union_visible=VARIANTS[name].get("union_visible"),
-                                   flip_average=VARIANTS[name].get("flip_average"))
-        report = evaluate(heldout_m, predictor, name=f"{checkpoint} ({name})")
-        atomic.write_json(report_path, report)
-    return json.loads(report_path.read_text())["instance"]
+    checkpoint = trained(out, PREDICTION_ONLY.get(name, name), seed, steps, train_m)
+    predictor = load_predictor(checkpoint, union_visible=VARIANTS[name].get("union_visible"),
+                               flip_average=VARIANTS[name].get("flip_average"))
+    if report_path.exists() and made_by(report := json.loads(report_path.read_text()), predictor):
+        return report["instance"]
+    report = evaluate(heldout_m, predictor, name=f"{checkpoint} ({name})")
+    atomic.write_json(report_path, report)
+    return report["instance"]
 
 
 def main() -> None:

@@ -40,6 +40,13 @@ def predictor_record(predictor: Predictor) -> dict:
     return dict(getattr(predictor, "record", None) or {})
 
 
+def made_by(report: dict, predictor: Predictor) -> bool:
+    """Whether ``report`` (an evaluation or replay report) records ``predictor``: every field of
+    its record (checkpoint sha256, prediction options) equal in the report's settings."""
+    settings = report.get("settings", {})
+    return all(settings.get(key) == value for key, value in predictor_record(predictor).items())
+
+
 def predict_masks(predictor: Predictor, sample: Sample, visible_masks: np.ndarray) -> np.ndarray:
     """Call ``predictor`` and check its answer: (N, H, W) bool like ``visible_masks``."""
     amodal = np.asarray(predictor(sample, visible_masks))

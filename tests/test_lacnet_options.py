@@ -139,6 +139,17 @@ def test_flip_average_averages_a_crop_with_its_mirror_image():
     assert CheckpointPredictor(Halves(0.6, 0.2), size=32, flip_average=True).record["flip_average"] is True
 
 
+def test_a_saved_report_is_known_by_the_prediction_options_it_was_made_with(tmp_path):
+    from evaluation import evaluate
+    from evaluation.predictor import made_by
+    manifest = write_synthetic(tmp_path / "data", images=2, val_images=0)
+    plain = CheckpointPredictor(Halves(0.6, 0.2), size=32)
+    report = json.loads(json.dumps(evaluate(manifest, plain)))
+    assert made_by(report, CheckpointPredictor(Halves(0.9, 0.1), size=32))
+    assert not made_by(report, CheckpointPredictor(Halves(0.6, 0.2), size=32, flip_average=True))
+    assert not made_by(report, CheckpointPredictor(Halves(0.6, 0.2), size=32, union_visible=True))
+
+
 def test_options_are_recorded_in_the_checkpoint_and_rebuild_the_model(tmp_path):
     manifest = write_synthetic(tmp_path / "data", images=4, val_images=0)
     assert main(["train", "--manifest", str(manifest), "--preset", "cpu-small", "--size", "32", "--batch-size", "4",
