@@ -15,10 +15,11 @@ Output tree under ``out``::
     report.md, report.html, figures/*.png     the summary for people
 
 Every stage keeps what an earlier, interrupted run of the same command finished (the generator
-and trainer resume, finished reports are reused), so running the command again goes on. The
-generator and the trainer each run in a process of their own, so the memory of one stage does
-not stay with the next; the generator's shards and the grasp replays of the masks sources run
-:func:`stage_workers` at a time (their output does not depend on how many).
+and trainer resume, finished reports are reused while they record the same predictor), so
+running the command again goes on. The generator and the trainer each run in a process of their
+own, so the memory of one stage does not stay with the next; the generator's shards and the grasp
+replays of the masks sources run :func:`stage_workers` at a time (their output does not depend on
+how many).
 """
 from __future__ import annotations
 
@@ -132,8 +133,9 @@ def in_stage_process(fn: Callable[..., Any], *args: Any) -> Any:
 @dataclass(frozen=True)
 class GraspJob:
     """One grasp replay of a stage: the masks source ``masks`` (a name or checkpoint that
-    ``amodal.predictors.resolve`` knows) fed the visible source ``visible`` (a ``--visible``
-    spec; reported as ``visible_name``), with the replay settings ``config`` (None: defaults)."""
+    ``amodal.predictors.resolve`` knows, with the grasp commands' ``GRASP_FLIP_AVERAGE``) fed the
+    visible source ``visible`` (a ``--visible`` spec; reported as ``visible_name``), with the
+    replay settings ``config`` (None: defaults)."""
 
     masks: str
     config: ReplayConfig | None = None
@@ -143,11 +145,11 @@ class GraspJob:
 
 def run_grasp_job(manifest: str, job: GraspJob) -> dict:
     """The grasp replay report of ``job`` on ``manifest``'s scenes."""
-    from amodal.predictors import resolve
+    from amodal.predictors import GRASP_FLIP_AVERAGE, resolve
     from amodal.visible_sources import resolve_visible
     from grasp import replay
-    return replay(manifest, resolve(job.masks), job.config, name=job.masks, visible=resolve_visible(job.visible),
-                  visible_name=job.visible_name)
+    return replay(manifest, resolve(job.masks, flip_average=GRASP_FLIP_AVERAGE), job.config, name=job.masks,
+                  visible=resolve_visible(job.visible), visible_name=job.visible_name)
 
 
 def replay_jobs(out: Path, manifest: Path, jobs: dict[str, GraspJob]) -> dict[str, dict]:
@@ -155,23 +157,40 @@ def replay_jobs(out: Path, manifest: Path, jobs: dict[str, GraspJob]) -> dict[st
     :func:`stage_workers` at a time in processes of their own, each written to ``out/<name>.json``
     as it finishes."""
     from amodal.cli import set_up_process
+    from amodal.predictors import GRASP_FLIP_AVERAGE
     from manifests.worker_pool import run_unordered
     paths = {name: out / f"{name}.json" for name in jobs}
-    missing = [name for name in jobs if not paths[name].exists()]
+    reports = {name: current(paths[name], job.masks, flip_average=GRASP_FLIP_AVERAGE)
+               for name, job in jobs.items()}
+    missing = [name for name, report in reports.items() if report is None]
     setup = functools.partial(set_up_process, logging.getLogger().getEffectiveLevel())
     calls = [(str(manifest), jobs[name]) for name in missing]
     for i, report in run_unordered(run_grasp_job, calls, workers=stage_workers(), calls_per_worker=1,
                                    initializer=setup):
         atomic.write_json(paths[missing[i]], report)
-    return {name: json.loads(paths[name].read_text()) for name in jobs}
+        reports[missing[i]] = report
+    return reports
 
 
-def cached(path: Path, compute) -> dict:
-    """The JSON report at ``path``, computed (and written atomically) when absent."""
-    if path.exists():
-        return json.loads(path.read_text())
-    report = compute()
-    atomic.write_json(path, report)
+def current(path: Path, masks: str, *, flip_average: bool | None = None) -> dict | None:
+    """The report at ``path`` when it exists and records the predictor ``masks`` stands for
+    (``amodal.predictors.resolve`` with ``flip_average``): the same checkpoint and prediction
+    options, so a retrained or relabelled checkpoint makes it stale; None otherwise."""
+    from amodal.predictors import resolve
+    from evaluation.predictor import made_by
+    if not path.exists():
+        return None
+    report = json.loads(path.read_text())
+    return report if made_by(report, resolve(masks, flip_average=flip_average)) else None
+
+
+def cached(path: Path, masks: str, compute: Callable[[], dict]) -> dict:
+    """The JSON report of the predictor ``masks`` at ``path``, computed (and written atomically)
+    when absent or stale (:func:`current`)."""
+    report = current(path, masks)
+    if report is None:
+        report = compute()
+        atomic.write_json(path, report)
     return report
 
 
@@ -231,10 +250,10 @@ def run_demo(out: str | Path, *, quick: bool = False, seed: int = 0) -> Path:
     checkpoint = train(out / "run", train_m, heldout_m, plan, seed=seed)
     clock.stage("[3/6] evaluating on the held-out scenes")
     methods = {"visible": "visible", "convex-hull": "convex-hull"}
-    evals = {name: cached(out / f"eval/{name}.json",
+    evals = {name: cached(out / f"eval/{name}.json", method,
                           lambda m=method: evaluate(heldout_m, resolve(m), name=m))
              for name, method in methods.items()}
-    evals["lacnet"] = cached(out / "eval/lacnet.json",
+    evals["lacnet"] = cached(out / "eval/lacnet.json", str(checkpoint),
                              lambda: evaluate_lacnet(heldout_m, checkpoint, out / "eval/lacnet-predictions"))
     clock.stage("[4/6] replaying grasps on single-object foam scenes")
     sources = {"visible": "visible", "convex-hull": "convex-hull", "lacnet": str(checkpoint),

@@ -12,12 +12,18 @@ from evaluation import BASELINES, GROUND_TRUTH, Predictor
 from manifests.errors import InputError
 
 RENAMED = {"oracle": GROUND_TRUTH}
+# Grasp points (``amodal grasp``, the demo's replays) come from a checkpoint's masks predicted
+# without the mirror-image average, whatever the checkpoint's setting: it doubles prediction time,
+# cost the demo's raw-frame chain Good grasps and left single-object grasps alike (README, "From
+# raw frames").
+GRASP_FLIP_AVERAGE = False
 
 
 def resolve(name: str, *, option: str = "--method", crop_box: str = "visible",
-            device: str = "cpu") -> Predictor:
-    """The predictor ``name`` (given to ``option``) stands for; a checkpoint runs on ``device``
-    and crops by ``crop_box``."""
+            device: str = "cpu", flip_average: bool | None = None) -> Predictor:
+    """The predictor ``name`` (given to ``option``) stands for; a checkpoint runs on ``device``,
+    crops by ``crop_box`` and averages with the mirror image as ``flip_average`` says (None: as
+    its checkpoint says)."""
     if name in RENAMED:
         raise InputError(f"{option} {name!r} is now called {RENAMED[name]!r} (the same ground-truth masks)")
     if name in BASELINES:
@@ -26,4 +32,4 @@ def resolve(name: str, *, option: str = "--method", crop_box: str = "visible",
         raise InputError(f"{option} {name!r}: neither a baseline ({', '.join(BASELINES)}) nor an existing "
                          f"checkpoint file")
     from lacnet.predict import load_predictor
-    return load_predictor(name, crop_box=crop_box, device=device)
+    return load_predictor(name, crop_box=crop_box, device=device, flip_average=flip_average)

@@ -8,7 +8,7 @@ Output tree under the demo's ``out``::
     eval/detected-<method>.json   evaluation reports fed the detected visible masks
     grasp/target-<source>.json    text-target replays (``--target each``) on the held-out scenes
 
-Every report is reused when present, as the other stages' are.
+Every report is reused when present and made by the same predictor, as the other stages' are.
 """
 from __future__ import annotations
 
@@ -92,7 +92,7 @@ def run_chain(out: Path, *, heldout: Path, lacnet: Path, segmenter: Path, plan: 
     found = detections_file(segmenter, heldout)
     named = f"segmenter:{segmenter}"
     methods = {"visible": "visible", "convex-hull": "convex-hull", "lacnet": str(lacnet)}
-    detected = {name: cached(out / f"eval/detected-{name}.json",
+    detected = {name: cached(out / f"eval/detected-{name}.json", method,
                              lambda m=method: evaluate(heldout, resolve(m), visible=DetectionsFile(found), name=m,
                                                        visible_name=named))
                 for name, method in methods.items()}

@@ -10,7 +10,7 @@ Each argument is the ``--out`` folder of a finished ``amodal demo --seed S``. It
 (``--target each`` on the held-out scenes, the demo's own segmenter detections and LAC-Net;
 about 8 minutes for a demo's ~470 targets on two cores, two replays at a time) are written to
 ``grasp/all-targets-chain.json`` and ``grasp/all-targets-detected-visible.json`` in the folder
-and reused when present.
+and reused while they record the same LAC-Net checkpoint and prediction options.
 """
 from __future__ import annotations
 

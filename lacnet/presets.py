@@ -18,7 +18,8 @@ class Schedule:
     pixels (1 = the paper); ``union_visible``, whether prediction adds the fed visible mask to
     the amodal one (the public code's post-processing); ``flip_average``, whether prediction
     averages the amodal probabilities of each crop and of its mirror image (flipped left-right,
-    predicted, flipped back): test-time augmentation at twice the model's prediction cost.
+    predicted, flipped back): test-time augmentation at twice the model's prediction cost (the
+    grasp commands leave it off unless asked: ``amodal.predictors.GRASP_FLIP_AVERAGE``).
     """
 
     backbone: str

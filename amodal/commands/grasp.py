@@ -25,6 +25,7 @@ TARGET_HELP = ("grasp the object this text names in each image, '[colour] catego
 
 
 def _common(p: argparse.ArgumentParser) -> None:
+    from amodal.predictors import GRASP_FLIP_AVERAGE
     from amodal.visible_sources import SPEC_HELP
     from grasp.points import METHODS
     p.add_argument("--manifest", required=True, metavar="M", help="manifest.json, or the folder holding it")
@@ -35,6 +36,10 @@ def _common(p: argparse.ArgumentParser) -> None:
                         "(farthest from its edge; stays on curved objects such as bananas)")
     p.add_argument("--visible", default="gt", metavar="SPEC", help=SPEC_HELP)
     p.add_argument("--device", default="cpu", help="torch device a checkpoint runs on (default cpu)")
+    p.add_argument("--flip-average", choices=("on", "off"), default="on" if GRASP_FLIP_AVERAGE else "off",
+                   help="a checkpoint's masks averaged with those of each crop's mirror image (default "
+                        f"{'on' if GRASP_FLIP_AVERAGE else 'off'} whatever the checkpoint says: on the demo's "
+                        "raw-frame chain the average cost Good grasps); recorded in the report")
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -110,7 +115,7 @@ def run_points(args: argparse.Namespace) -> int:
     """Compute and print the grasp points' region table."""
     from amodal.predictors import resolve
     from grasp.point_survey import render_markdown, survey
-    predictor = resolve(args.masks, option="--masks", device=args.device)
+    predictor = resolve(args.masks, option="--masks", device=args.device, flip_average=args.flip_average == "on")
     with _visible(args) as source:
         report = survey(args.manifest, predictor, split=args.split, method=args.point, name=args.masks,
                         visible=source, visible_name=args.visible)
@@ -130,7 +135,7 @@ def run_replay(args: argparse.Namespace) -> int:
     config = ReplayConfig(trials=args.trials, scene=scene, min_occluded=args.min_occluded, method=args.point,
                           target=args.target, objects_dir=args.objects, foam_visuals=args.gui_video is not None,
                           foam_physics=args.foam_physics)
-    predictor = resolve(args.masks, option="--masks", device=args.device)
+    predictor = resolve(args.masks, option="--masks", device=args.device, flip_average=args.flip_average == "on")
     recorder = Recorder(args.gui_video, config.grasp.time_step) if args.gui_video else None
     with _visible(args) as source:
         report = replay(args.manifest, predictor, config, split=args.split, name=args.masks, recorder=recorder,
