@@ -73,7 +73,8 @@ PAPER = Preset(
 # 1.8x the visible centre's grasps); README, "What the demo shows".
 # The sixth, averaging each crop's prediction with its mirror image's, costs nothing in training
 # and raised held-out mIoU full / occ on all six demo seeds checked (0 to 50: +0.5 to +0.7 / +0.2
-# to +1.3, means +0.6 / +0.7; the figures above are without it).
+# to +1.3, means +0.6 / +0.7; the figures above are without it). Grasp replays leave it off
+# (``amodal.predictors.GRASP_FLIP_AVERAGE``): it cost the raw-frame chain Good grasps.
 CPU_SMALL = Preset(
     name="cpu-small", backbone="resnet18", size=128, mask_scales=True, upsample="bilinear", loss="bce+dice",
     hidden_weight=2.0, union_visible=True, flip_average=True, batch_size=16, steps=600, lr=1e-3,

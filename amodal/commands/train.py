@@ -52,7 +52,8 @@ def register(sub: argparse._SubParsersAction) -> None:
     parser.add_argument("--flip-average", choices=("on", "off"), default=None,
                         help="at prediction, average each crop's amodal probabilities with those of its "
                              "mirror image (twice the prediction cost; recorded in the checkpoint; "
-                             "default: the preset's, off in paper)")
+                             "the grasp commands leave it off unless asked; default: the preset's, off "
+                             "in paper)")
     parser.add_argument("--size", type=int, default=None, help="crop side in pixels (default: preset)")
     parser.add_argument("--steps", type=int, default=None, help="optimiser steps (default: preset)")
     parser.add_argument("--batch-size", type=int, default=None,
