@@ -35,6 +35,7 @@ from typing import TYPE_CHECKING, Any, Callable
 from manifests import atomic
 
 if TYPE_CHECKING:
+    from evaluation import Predictor
     from grasp import ReplayConfig
 
 log = logging.getLogger(__name__)
@@ -142,14 +143,18 @@ class GraspJob:
     visible: str = "gt"
     visible_name: str | None = None
 
+    def predictor(self) -> Predictor:
+        """The predictor of ``masks`` as the grasp commands resolve it."""
+        from amodal.predictors import GRASP_FLIP_AVERAGE, resolve
+        return resolve(self.masks, flip_average=GRASP_FLIP_AVERAGE)
+
 
 def run_grasp_job(manifest: str, job: GraspJob) -> dict:
     """The grasp replay report of ``job`` on ``manifest``'s scenes."""
-    from amodal.predictors import GRASP_FLIP_AVERAGE, resolve
     from amodal.visible_sources import resolve_visible
     from grasp import replay
-    return replay(manifest, resolve(job.masks, flip_average=GRASP_FLIP_AVERAGE), job.config, name=job.masks,
-                  visible=resolve_visible(job.visible), visible_name=job.visible_name)
+    return replay(manifest, job.predictor(), job.config, name=job.masks, visible=resolve_visible(job.visible),
+                  visible_name=job.visible_name)
 
 
 def replay_jobs(out: Path, manifest: Path, jobs: dict[str, GraspJob]) -> dict[str, dict]:
@@ -157,11 +162,9 @@ def replay_jobs(out: Path, manifest: Path, jobs: dict[str, GraspJob]) -> dict[st
     :func:`stage_workers` at a time in processes of their own, each written to ``out/<name>.json``
     as it finishes."""
     from amodal.cli import set_up_process
-    from amodal.predictors import GRASP_FLIP_AVERAGE
     from manifests.worker_pool import run_unordered
     paths = {name: out / f"{name}.json" for name in jobs}
-    reports = {name: current(paths[name], job.masks, flip_average=GRASP_FLIP_AVERAGE)
-               for name, job in jobs.items()}
+    reports = {name: current(paths[name], job.predictor()) for name, job in jobs.items()}
     missing = [name for name, report in reports.items() if report is None]
     setup = functools.partial(set_up_process, logging.getLogger().getEffectiveLevel())
     calls = [(str(manifest), jobs[name]) for name in missing]
@@ -172,37 +175,35 @@ def replay_jobs(out: Path, manifest: Path, jobs: dict[str, GraspJob]) -> dict[st
     return reports
 
 
-def current(path: Path, masks: str, *, flip_average: bool | None = None) -> dict | None:
-    """The report at ``path`` when it exists and records the predictor ``masks`` stands for
-    (``amodal.predictors.resolve`` with ``flip_average``): the same checkpoint and prediction
-    options, so a retrained or relabelled checkpoint makes it stale; None otherwise."""
-    from amodal.predictors import resolve
+def current(path: Path, predictor: Predictor) -> dict | None:
+    """The report at ``path`` when it exists and records ``predictor``: the same checkpoint and
+    prediction options, so a retrained or relabelled checkpoint makes it stale; None otherwise."""
     from evaluation.predictor import made_by
     if not path.exists():
         return None
     report = json.loads(path.read_text())
-    return report if made_by(report, resolve(masks, flip_average=flip_average)) else None
+    return report if made_by(report, predictor) else None
 
 
-def cached(path: Path, masks: str, compute: Callable[[], dict]) -> dict:
-    """The JSON report of the predictor ``masks`` at ``path``, computed (and written atomically)
+def cached(path: Path, predictor: Predictor, compute: Callable[[Predictor], dict]) -> dict:
+    """The JSON report of ``predictor`` at ``path``: ``compute(predictor)``, written atomically,
     when absent or stale (:func:`current`)."""
-    report = current(path, masks)
+    report = current(path, predictor)
     if report is None:
-        report = compute()
+        report = compute(predictor)
         atomic.write_json(path, report)
     return report
 
 
-def evaluate_lacnet(heldout: Path, checkpoint: Path, predictions: Path) -> dict:
-    """The evaluation report of the checkpoint on the held-out scenes, its predicted masks saved
-    into ``predictions`` for the browser (redone from the start when a killed run left some)."""
+def evaluate_lacnet(heldout: Path, predictor: Predictor, checkpoint: Path, predictions: Path) -> dict:
+    """The evaluation report of ``predictor`` (``checkpoint``'s) on the held-out scenes, its
+    predicted masks saved into ``predictions`` for the browser (redone from the start when a killed
+    run left some)."""
     import shutil
 
-    from amodal.predictors import resolve
     from evaluation.saved import evaluate_saving
     shutil.rmtree(predictions, ignore_errors=True)
-    return evaluate_saving(heldout, resolve(str(checkpoint)), predictions, name=str(checkpoint))
+    return evaluate_saving(heldout, predictor, predictions, name=str(checkpoint))
 
 
 class StageClock:
@@ -250,11 +251,11 @@ def run_demo(out: str | Path, *, quick: bool = False, seed: int = 0) -> Path:
     checkpoint = train(out / "run", train_m, heldout_m, plan, seed=seed)
     clock.stage("[3/6] evaluating on the held-out scenes")
     methods = {"visible": "visible", "convex-hull": "convex-hull"}
-    evals = {name: cached(out / f"eval/{name}.json", method,
-                          lambda m=method: evaluate(heldout_m, resolve(m), name=m))
+    evals = {name: cached(out / f"eval/{name}.json", resolve(method),
+                          lambda p, m=method: evaluate(heldout_m, p, name=m))
              for name, method in methods.items()}
-    evals["lacnet"] = cached(out / "eval/lacnet.json", str(checkpoint),
-                             lambda: evaluate_lacnet(heldout_m, checkpoint, out / "eval/lacnet-predictions"))
+    evals["lacnet"] = cached(out / "eval/lacnet.json", resolve(str(checkpoint)),
+                             lambda p: evaluate_lacnet(heldout_m, p, checkpoint, out / "eval/lacnet-predictions"))
     clock.stage("[4/6] replaying grasps on single-object foam scenes")
     sources = {"visible": "visible", "convex-hull": "convex-hull", "lacnet": str(checkpoint),
                GROUND_TRUTH: GROUND_TRUTH}

@@ -92,9 +92,9 @@ def run_chain(out: Path, *, heldout: Path, lacnet: Path, segmenter: Path, plan: 
     found = detections_file(segmenter, heldout)
     named = f"segmenter:{segmenter}"
     methods = {"visible": "visible", "convex-hull": "convex-hull", "lacnet": str(lacnet)}
-    detected = {name: cached(out / f"eval/detected-{name}.json", method,
-                             lambda m=method: evaluate(heldout, resolve(m), visible=DetectionsFile(found), name=m,
-                                                       visible_name=named))
+    detected = {name: cached(out / f"eval/detected-{name}.json", resolve(method),
+                             lambda p, m=method: evaluate(heldout, p, visible=DetectionsFile(found), name=m,
+                                                          visible_name=named))
                 for name, method in methods.items()}
     config = ReplayConfig(target="each", scene="multi", trials=plan.target_trials)
     jobs = {TRUTH: GraspJob(GROUND_TRUTH, config),  # the longest (every target found): started first

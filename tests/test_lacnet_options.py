@@ -140,27 +140,31 @@ def test_flip_average_averages_a_crop_with_its_mirror_image():
 
 
 def test_reports_record_the_prediction_options_and_grasps_predict_without_the_average(tmp_path):
-    from amodal.demo import cached, current
-    from evaluation import evaluate
+    from amodal.demo import GraspJob, cached, current
+    from evaluation import BASELINES, evaluate
     manifest = write_synthetic(tmp_path / "data", images=2, val_images=0)
     assert main(["train", "--manifest", str(manifest), "--preset", "cpu-small", "--size", "32", "--batch-size", "2",
                  "--steps", "1", "--warmup-steps", "1", "--out", str(tmp_path / "run")]) == 0
     checkpoint = str(tmp_path / "run/checkpoint.pt")
     path = tmp_path / "eval.json"
     path.write_text(json.dumps(evaluate(manifest, load_predictor(checkpoint, flip_average=False))))
-    assert current(path, checkpoint) is None, "the checkpoint predicts with the mirror-image average"
-    fresh = cached(path, checkpoint, lambda: evaluate(manifest, load_predictor(checkpoint)))
+    averaged = load_predictor(checkpoint)
+    assert current(path, averaged) is None, "the checkpoint predicts with the mirror-image average"
+    fresh = cached(path, averaged, lambda p: evaluate(manifest, p))
     assert fresh["settings"]["flip_average"] is True and json.loads(path.read_text()) == json.loads(json.dumps(fresh))
 
-    def fail() -> dict:
+    def fail(predictor) -> dict:
         raise AssertionError("a current report is not recomputed")
-    assert cached(path, checkpoint, fail)["settings"]["checkpoint_sha256"] == fresh["settings"]["checkpoint_sha256"]
-    assert current(path, "visible") is not None, "a baseline records nothing to differ in"
-    for extra, averaged in (([], False), (["--flip-average", "on"], True)):
+    assert cached(path, load_predictor(checkpoint), fail)["settings"]["checkpoint_sha256"] == \
+        fresh["settings"]["checkpoint_sha256"]
+    assert current(path, load_predictor(checkpoint, flip_average=False)) is None
+    assert current(path, BASELINES["visible"]) is not None, "a baseline records nothing to differ in"
+    for extra, flag in (([], False), (["--flip-average", "on"], True)):
         assert main(["grasp", "points", "--manifest", str(manifest), "--masks", checkpoint, "--out",
                      str(tmp_path / "points.json"), *extra]) == 0
-        assert json.loads((tmp_path / "points.json").read_text())["settings"]["flip_average"] is averaged, \
+        assert json.loads((tmp_path / "points.json").read_text())["settings"]["flip_average"] is flag, \
             "grasp points come from masks without the average unless asked, whatever the checkpoint says"
+    assert GraspJob(checkpoint).predictor().record["flip_average"] is False, "so do the demo's replays"
 
 
 def test_options_are_recorded_in_the_checkpoint_and_rebuild_the_model(tmp_path):
