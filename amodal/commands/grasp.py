@@ -12,7 +12,10 @@ from __future__ import annotations
 import argparse
 import json
 from contextlib import contextmanager
-from typing import Iterator
+from typing import TYPE_CHECKING, Iterator
+
+if TYPE_CHECKING:
+    from evaluation import Predictor
 
 MASK_HELP = ("masks the grasp point is the centre of: visible (the given visible masks, the paper's "
              "baseline), gt-amodal (the ground-truth full masks), convex-hull (the visible masks' "
@@ -36,10 +39,11 @@ def _common(p: argparse.ArgumentParser) -> None:
                         "(farthest from its edge; stays on curved objects such as bananas)")
     p.add_argument("--visible", default="gt", metavar="SPEC", help=SPEC_HELP)
     p.add_argument("--device", default="cpu", help="torch device a checkpoint runs on (default cpu)")
-    p.add_argument("--flip-average", choices=("on", "off"), default="on" if GRASP_FLIP_AVERAGE else "off",
+    flip_default = "on" if GRASP_FLIP_AVERAGE else "off"
+    p.add_argument("--flip-average", choices=("on", "off"), default=flip_default,
                    help="a checkpoint's masks averaged with those of each crop's mirror image (default "
-                        f"{'on' if GRASP_FLIP_AVERAGE else 'off'} whatever the checkpoint says: on the demo's "
-                        "raw-frame chain the average cost Good grasps); recorded in the report")
+                        f"{flip_default} whatever the checkpoint says: on the demo's raw-frame chain the "
+                        "average cost Good grasps); recorded in the report")
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -91,6 +95,13 @@ def register(sub: argparse._SubParsersAction) -> None:
     rep.set_defaults(func=run_replay)
 
 
+def _masks(args: argparse.Namespace) -> Predictor:
+    """The predictor of ``--masks`` on ``--device``, averaged with the mirror image as
+    ``--flip-average`` says."""
+    from amodal.predictors import resolve
+    return resolve(args.masks, option="--masks", device=args.device, flip_average=args.flip_average == "on")
+
+
 def _print(report: dict, text: str, out: str | None) -> None:
     from manifests import atomic
     if out:
@@ -113,9 +124,8 @@ def _visible(args: argparse.Namespace) -> Iterator:
 
 def run_points(args: argparse.Namespace) -> int:
     """Compute and print the grasp points' region table."""
-    from amodal.predictors import resolve
     from grasp.point_survey import render_markdown, survey
-    predictor = resolve(args.masks, option="--masks", device=args.device, flip_average=args.flip_average == "on")
+    predictor = _masks(args)
     with _visible(args) as source:
         report = survey(args.manifest, predictor, split=args.split, method=args.point, name=args.masks,
                         visible=source, visible_name=args.visible)
@@ -125,7 +135,6 @@ def run_points(args: argparse.Namespace) -> int:
 
 def run_replay(args: argparse.Namespace) -> int:
     """Replay the trials and print the Good / Poor / Fail table."""
-    from amodal.predictors import resolve
     from grasp.runner import ReplayConfig, render_markdown, replay
     from grasp.video import Recorder
     from manifests.errors import InputError
@@ -135,7 +144,7 @@ def run_replay(args: argparse.Namespace) -> int:
     config = ReplayConfig(trials=args.trials, scene=scene, min_occluded=args.min_occluded, method=args.point,
                           target=args.target, objects_dir=args.objects, foam_visuals=args.gui_video is not None,
                           foam_physics=args.foam_physics)
-    predictor = resolve(args.masks, option="--masks", device=args.device, flip_average=args.flip_average == "on")
+    predictor = _masks(args)
     recorder = Recorder(args.gui_video, config.grasp.time_step) if args.gui_video else None
     with _visible(args) as source:
         report = replay(args.manifest, predictor, config, split=args.split, name=args.masks, recorder=recorder,
