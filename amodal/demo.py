@@ -27,11 +27,11 @@ import functools
 import json
 import logging
 import os
-import time
 from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import TYPE_CHECKING, Any, Callable
 
+from amodal.demo_job import StageClock, claim, job_record, watch_training
 from manifests import atomic
 
 if TYPE_CHECKING:
@@ -43,9 +43,9 @@ log = logging.getLogger(__name__)
 
 @dataclass(frozen=True)
 class DemoPlan:
-    """Sizes of every stage. ``FULL``: generation, training, evaluation and grasps take 10-15
-    minutes on 2 free cores (more when other work shares them), the raw-frame stage
-    (``amodal.raw_frames``) about 5 more; ``QUICK`` runs everything in about 2."""
+    """Sizes of every stage, and what the demo's time estimate starts from: the stages after
+    training took ``later_minutes`` on a host that trained LAC-Net at ``reference_rate`` crops/s
+    (README, "The demo's time", has the measured minutes of every stage)."""
 
     train_scenes: int
     heldout_scenes: int
@@ -59,6 +59,8 @@ class DemoPlan:
     batch_size: int
     grasp_scenes: int
     val_images: int
+    later_minutes: float
+    reference_rate: float
 
 
 # 48 held-out scenes (about 480 instances, 370 of them occluded): with the 12 used before, the
@@ -66,22 +68,22 @@ class DemoPlan:
 # per seed, as large as the lead's spread over seeds, so the seeds' sd measured the held-out
 # set's size more than the model. Validation during training still uses the first 24 images.
 FULL = DemoPlan(train_scenes=160, heldout_scenes=48, views=2, width=320, height=240, objects=(3, 8),
-                foam_depth=(0.01, 0.05), steps=600, size=128, batch_size=16, grasp_scenes=40,
-                val_images=24)
+                foam_depth=(0.01, 0.05), steps=600, size=96, batch_size=16, grasp_scenes=40,
+                val_images=24, later_minutes=8.0, reference_rate=16.0)
 GRASP_COVER = (0.3, 0.7)  # buried share of each grasp scene's object, as in the README's grasp tables
 GRASP_FOAM_DEPTH = (0.01, 0.03)
 QUICK = DemoPlan(train_scenes=3, heldout_scenes=2, views=1, width=160, height=120, objects=(2, 3),
-                 foam_depth=(0.01, 0.04), steps=4, size=64, batch_size=4, grasp_scenes=2, val_images=2)
+                 foam_depth=(0.01, 0.04), steps=4, size=64, batch_size=4, grasp_scenes=2, val_images=2,
+                 later_minutes=1.0, reference_rate=20.0)
 
 
 def generate(out: Path, plan: DemoPlan, *, seed: int, scenes: int, single: bool = False,
              instances: str = "all") -> Path:
     """One generated dataset of the plan (resumes a killed run); returns its manifest. ``single``:
     one object per scene, partly buried by a foam mound (the paper's grasp set-up); ``instances``:
-    the object-instance pool (``datagen.assets.POOLS``)."""
+    the object-instance pool (``datagen.assets.POOLS``). A folder that holds another generation
+    job is an InputError (``manifests.jobs``), as for ``amodal generate``."""
     from datagen.pipeline import GenerateConfig, run
-    if (out / "manifest.json").exists():
-        return out / "manifest.json"
     config = GenerateConfig(scenes=scenes, views=1 if single else plan.views, seed=seed,
                             width=plan.width, height=plan.height,
                             objects_per_scene=(1, 1) if single else plan.objects,
@@ -117,8 +119,19 @@ def train(out: Path, manifest: Path, heldout: Path, plan: DemoPlan, *, seed: int
                      val_every=max(1, plan.steps // 3), checkpoint_every=max(1, plan.steps // 6))
     steps_done = logged_steps(out / "metrics.jsonl", plan.steps)
     if steps_done < plan.steps:
-        in_stage_process(functools.partial(run_training, resume=checkpoint.exists()), config)
+        watch = watch_training(out / "metrics.jsonl", steps=plan.steps, batch_size=plan.batch_size,
+                               rest=functools.partial(later_minutes, plan))
+        try:
+            in_stage_process(functools.partial(run_training, resume=checkpoint.exists()), config)
+        finally:
+            watch.set()
     return checkpoint
+
+
+def later_minutes(plan: DemoPlan, crops_per_s: float) -> float:
+    """The minutes the stages after training are expected to take on a host that trains LAC-Net
+    at ``crops_per_s``: the plan's reference minutes scaled by the reference host's rate."""
+    return plan.later_minutes * plan.reference_rate / crops_per_s
 
 
 def in_stage_process(fn: Callable[..., Any], *args: Any) -> Any:
@@ -148,6 +161,11 @@ class GraspJob:
         from amodal.predictors import GRASP_FLIP_AVERAGE, resolve
         return resolve(self.masks, flip_average=GRASP_FLIP_AVERAGE)
 
+    def inputs(self, manifest: Path) -> dict:
+        """What the job's report records of its inputs on ``manifest`` (:func:`made_from`)."""
+        from evaluation import VISIBLE_GT
+        return made_from(manifest, None if self.visible == VISIBLE_GT else self.visible)
+
 
 def run_grasp_job(manifest: str, job: GraspJob) -> dict:
     """The grasp replay report of ``job`` on ``manifest``'s scenes."""
@@ -164,7 +182,7 @@ def replay_jobs(out: Path, manifest: Path, jobs: dict[str, GraspJob]) -> dict[st
     from amodal.cli import set_up_process
     from manifests.worker_pool import run_unordered
     paths = {name: out / f"{name}.json" for name in jobs}
-    reports = {name: current(paths[name], job.predictor()) for name, job in jobs.items()}
+    reports = {name: current(paths[name], job.predictor(), job.inputs(manifest)) for name, job in jobs.items()}
     missing = [name for name, report in reports.items() if report is None]
     setup = functools.partial(set_up_process, logging.getLogger().getEffectiveLevel())
     calls = [(str(manifest), jobs[name]) for name in missing]
@@ -175,20 +193,34 @@ def replay_jobs(out: Path, manifest: Path, jobs: dict[str, GraspJob]) -> dict[st
     return reports
 
 
-def current(path: Path, predictor: Predictor) -> dict | None:
-    """The report at ``path`` when it exists and records ``predictor``: the same checkpoint and
-    prediction options, so a retrained or relabelled checkpoint makes it stale; None otherwise."""
+def made_from(manifest: Path, visible: str | Path | None = None) -> dict:
+    """The settings a report made on ``manifest`` (fed the detections file ``visible``, if any)
+    records of its inputs: their sha256."""
+    from manifests.manifest import manifest_path
+    from manifests.shard import sha256_file
+    inputs = {"manifest_sha256": sha256_file(manifest_path(manifest))}
+    if visible is not None:
+        inputs["visible_sha256"] = sha256_file(Path(visible))
+    return inputs
+
+
+def current(path: Path, predictor: Predictor, inputs: dict) -> dict | None:
+    """The report at ``path`` when it exists, records ``predictor`` (the same checkpoint and
+    prediction options) and was made from ``inputs`` (:func:`made_from`), so a retrained or
+    relabelled checkpoint, a regenerated manifest or new detections make it stale; None otherwise."""
     from evaluation.predictor import made_by
     if not path.exists():
         return None
     report = json.loads(path.read_text())
-    return report if made_by(report, predictor) else None
+    settings = report.get("settings", {})
+    fresh = made_by(report, predictor) and all(settings.get(k) == v for k, v in inputs.items())
+    return report if fresh else None
 
 
-def cached(path: Path, predictor: Predictor, compute: Callable[[Predictor], dict]) -> dict:
+def cached(path: Path, predictor: Predictor, inputs: dict, compute: Callable[[Predictor], dict]) -> dict:
     """The JSON report of ``predictor`` at ``path``: ``compute(predictor)``, written atomically,
     when absent or stale (:func:`current`)."""
-    report = current(path, predictor)
+    report = current(path, predictor, inputs)
     if report is None:
         report = compute(predictor)
         atomic.write_json(path, report)
@@ -206,26 +238,6 @@ def evaluate_lacnet(heldout: Path, predictor: Predictor, checkpoint: Path, predi
     return evaluate_saving(heldout, predictor, predictions, name=str(checkpoint))
 
 
-class StageClock:
-    """Logs each stage's heading and, when the next one starts, how long the last one took."""
-
-    def __init__(self) -> None:
-        self.name, self.start, self.began = None, 0.0, time.monotonic()
-
-    def stage(self, heading: str, *args: Any) -> None:
-        """End the running stage (logging its minutes) and start the one ``heading`` names."""
-        self.done()
-        self.name, self.start = heading.split("]")[0] + "]", time.monotonic()
-        log.info(heading, *args)
-
-    def done(self) -> None:
-        """Log the running stage's minutes, and the total after the last one."""
-        if self.name is not None:
-            log.info("%s took %.1f min (%.1f min so far)", self.name, (time.monotonic() - self.start) / 60,
-                     (time.monotonic() - self.began) / 60)
-        self.name = None
-
-
 def _version() -> str:
     from amodal.cli import package_version
     return package_version()
@@ -241,7 +253,9 @@ def run_demo(out: str | Path, *, quick: bool = False, seed: int = 0) -> Path:
     out = Path(out)
     plan = QUICK if quick else FULL
     chain_plan = QUICK_CHAIN if quick else FULL_CHAIN
-    clock = StageClock()
+    out.mkdir(parents=True, exist_ok=True)
+    claim(out, job_record(seed=seed, quick=quick, plan=plan, chain_plan=chain_plan, version=_version()))
+    clock = StageClock(out)
     clock.stage("[1/6] generating foam scenes (%d train, %d held-out, %d single-object)",
                 plan.train_scenes, plan.heldout_scenes, plan.grasp_scenes)
     train_m, heldout_m = scene_data(out / "data", plan, seed=seed)
@@ -251,10 +265,11 @@ def run_demo(out: str | Path, *, quick: bool = False, seed: int = 0) -> Path:
     checkpoint = train(out / "run", train_m, heldout_m, plan, seed=seed)
     clock.stage("[3/6] evaluating on the held-out scenes")
     methods = {"visible": "visible", "convex-hull": "convex-hull"}
-    evals = {name: cached(out / f"eval/{name}.json", resolve(method),
+    inputs = made_from(heldout_m)
+    evals = {name: cached(out / f"eval/{name}.json", resolve(method), inputs,
                           lambda p, m=method: evaluate(heldout_m, p, name=m))
              for name, method in methods.items()}
-    evals["lacnet"] = cached(out / "eval/lacnet.json", resolve(str(checkpoint)),
+    evals["lacnet"] = cached(out / "eval/lacnet.json", resolve(str(checkpoint)), inputs,
                              lambda p: evaluate_lacnet(heldout_m, p, checkpoint, out / "eval/lacnet-predictions"))
     clock.stage("[4/6] replaying grasps on single-object foam scenes")
     sources = {"visible": "visible", "convex-hull": "convex-hull", "lacnet": str(checkpoint),
@@ -267,7 +282,6 @@ def run_demo(out: str | Path, *, quick: bool = False, seed: int = 0) -> Path:
     lacnet_report = out / "eval/lacnet.json" if "per_instance" in evals["lacnet"] else None
     site = build_site(SiteConfig(heldout_m, out / "browse", eval_report=lacnet_report,
                                  title="held-out scenes: LAC-Net (cpu-small)"))
-    report = write_report(out, plan=plan, quick=quick, heldout=heldout_m, checkpoint=checkpoint,
-                          evals=evals, grasps=grasps, chain=chain, browser=site.index)
     clock.done()
-    return report
+    return write_report(out, plan=plan, quick=quick, seed=seed, minutes=clock.minutes, heldout=heldout_m,
+                        checkpoint=checkpoint, evals=evals, grasps=grasps, chain=chain, browser=site.index)

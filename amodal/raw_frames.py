@@ -40,12 +40,10 @@ class ChainPlan:
     target_trials: int
 
 
-# The preset's 1,030 steps of batch 2 take about 5 minutes on two free cores, most of the stage's
-# budget; they cost what 1,200 steps of the preset's earlier 64 RoIs per image did
-# (segment.presets). Steps matter more than the step's size here: 840 steps of 256 RoIs (again
-# equal time) gave F@.75 40 % on seed 0's held-out scenes, against 48 % for the 1,200 steps and
-# 52 % for these. A target the detections do not name costs no simulation, so 60
-# targets cost little more than 30 and give the chain more found targets to be compared on.
+# The segmenter's training is most of the stage; its steps are what its F@.75 rests on (it is
+# under-trained from random initialisation). A target the detections do not name costs no
+# simulation, so 60 targets cost little more than 30 and give the chain more found targets to be
+# compared on.
 FULL_CHAIN = ChainPlan(segment_steps=None, segment_batch=None, target_trials=60)
 QUICK_CHAIN = ChainPlan(segment_steps=2, segment_batch=2, target_trials=2)
 
@@ -66,10 +64,20 @@ def train_segmenter(out: Path, manifest: Path, plan: ChainPlan, *, seed: int) ->
 
 
 def detections_file(segmenter: Path, heldout: Path) -> Path:
-    """The segmenter's detections on the held-out scenes, computed once."""
+    """The segmenter's detections on the held-out scenes, recomputed unless the record beside
+    them (``heldout-detections.json``) names this segmenter checkpoint's and manifest's sha256."""
+    import json
+
+    from manifests import atomic
+    from manifests.shard import sha256_file
     from segment.predict import predict_manifest
-    path = segmenter.parent / "heldout-detections.npz"
-    return path if path.exists() else predict_manifest(segmenter, heldout, path)
+    path, record_path = segmenter.parent / "heldout-detections.npz", segmenter.parent / "heldout-detections.json"
+    made_from = {"segmenter_sha256": sha256_file(segmenter), "manifest_sha256": sha256_file(heldout)}
+    if path.exists() and record_path.exists() and json.loads(record_path.read_text()) == made_from:
+        return path
+    predict_manifest(segmenter, heldout, path)
+    atomic.write_json(record_path, made_from)
+    return path
 
 
 def detected_jobs(config: ReplayConfig, *, lacnet: Path, segmenter: Path, found: Path) -> dict[str, GraspJob]:
@@ -85,14 +93,15 @@ def detected_jobs(config: ReplayConfig, *, lacnet: Path, segmenter: Path, found:
 def run_chain(out: Path, *, heldout: Path, lacnet: Path, segmenter: Path, plan: ChainPlan) -> dict:
     """Evaluation with detected visible masks and text-target grasps; ``{"detected": {method:
     report}, "targets": {source: replay report}}``."""
-    from amodal.demo import GraspJob, cached, replay_jobs
+    from amodal.demo import GraspJob, cached, made_from, replay_jobs
     from amodal.predictors import resolve
     from evaluation import GROUND_TRUTH, DetectionsFile, evaluate
     from grasp import ReplayConfig
     found = detections_file(segmenter, heldout)
     named = f"segmenter:{segmenter}"
     methods = {"visible": "visible", "convex-hull": "convex-hull", "lacnet": str(lacnet)}
-    detected = {name: cached(out / f"eval/detected-{name}.json", resolve(method),
+    inputs = made_from(heldout, found)
+    detected = {name: cached(out / f"eval/detected-{name}.json", resolve(method), inputs,
                              lambda p, m=method: evaluate(heldout, p, visible=DetectionsFile(found), name=m,
                                                           visible_name=named))
                 for name, method in methods.items()}

@@ -27,13 +27,28 @@ PLAN_LABELS = {"train_scenes": "training scenes", "heldout_scenes": "held-out sc
                "grasp_scenes": "grasp scenes (one object each)", "val_images": "validation images"}
 
 
+ESTIMATE_FIELDS = ("later_minutes", "reference_rate")  # the demo's time estimate, not a setting
+
+
 def plan_table(plan) -> str:
     """The demo's settings (a dataclass, ``amodal.demo.DemoPlan``) as a two-column table."""
     lines = ["| setting | value |", "|---|---|"]
     for f in fields(plan):
+        if f.name in ESTIMATE_FIELDS:
+            continue
         value = getattr(plan, f.name)
         text = " to ".join(map(str, value)) if isinstance(value, tuple) else str(value)
         lines.append(f"| {PLAN_LABELS.get(f.name, f.name.replace('_', ' '))} | {text} |")
+    return "\n".join(lines) + "\n"
+
+
+def run_table(seed: int, host: dict, minutes: dict[str, float]) -> str:
+    """The run's seed, host (``amodal.demo_job.host_settings``) and minutes per stage, as a
+    two-column table."""
+    lines = ["| run | value |", "|---|---|", f"| seed | {seed} |",
+             *(f"| {key.replace('_', ' ')} | {value} |" for key, value in host.items()),
+             *(f"| minutes, stage {stage.strip('[]')} | {value:.1f} |" for stage, value in minutes.items()),
+             f"| minutes, all stages | {sum(minutes.values()):.1f} |"]
     return "\n".join(lines) + "\n"
 
 
@@ -191,11 +206,14 @@ def overlay_figure(heldout: Path, checkpoint: Path, path: Path, count: int = 3) 
     write_png(path, np.concatenate(rows, axis=0))
 
 
-def write_report(out: Path, *, plan, quick: bool, heldout: Path, checkpoint: Path, evals: dict[str, dict],
-                 grasps: dict[str, dict], chain: dict | None = None, browser: Path | None = None) -> Path:
+def write_report(out: Path, *, plan, quick: bool, seed: int, minutes: dict[str, float], heldout: Path,
+                 checkpoint: Path, evals: dict[str, dict], grasps: dict[str, dict], chain: dict | None = None,
+                 browser: Path | None = None) -> Path:
     """Write ``report.md``, its figures and ``report.html`` under ``out``, linking ``browser``
     (the index of the held-out scenes' site) and the raw-frame ``chain``'s section
-    (:func:`amodal.raw_frames.run_chain`) when given; returns the markdown report's path."""
+    (:func:`amodal.raw_frames.run_chain`) when given; returns the markdown report's path. The
+    Settings section shows the ``plan``, the ``seed``, this host and the ``minutes`` of each stage."""
+    from amodal.demo_job import host_settings
     from amodal.report_chain import chain_section
     from amodal.report_html import write_html
     from evaluation import render_markdown as eval_markdown
@@ -206,7 +224,7 @@ def write_report(out: Path, *, plan, quick: bool, heldout: Path, checkpoint: Pat
     grasp_figure(grasps, figures / "grasps.png")
     pools = pool_table(evals)
     lines = [f"# amodal demo{' (--quick)' if quick else ''}", "",
-             "## Settings", "", plan_table(plan),
+             "## Settings", "", plan_table(plan), run_table(seed, host_settings(), minutes),
              "## Held-out evaluation (ground-truth visible masks)", "", eval_table(evals),
              *(["Seen and unseen object instances (unseen: meshes no training scene has):", "", pools]
                if pools else []),

@@ -1,20 +1,24 @@
-"""Segmenter throughput: training samples/s and inference ms per 640x480 frame, per preset.
+"""Segmenter cost: training ms per image and inference ms per 640x480 frame, per preset.
 
     python -m benchmarks.segment [--images 8] [--steps 3] [--frames 4] [--cpu-resnet50]
 
 On synthetic 640x480 scenes (tests/lacnet_fixtures.py) it prints, for each preset practical on
-the device, (1) training images/s of ``segment.train.Trainer`` steps (forward, backward, AdamW;
-float32), timed after one warm-up step with the batches already loaded, at the preset's batch
-size (resnet50-fpn on the CPU: ``--resnet50-batch``), and (2) inference ms per frame of
-``segment.predict.Segmenter`` (the model resizes each frame to the preset's ``min_size`` /
-``max_size`` and pastes masks back at 640x480). On the CPU only cpu-small runs unless
-``--cpu-resnet50`` (minutes per step); on CUDA, when available, both presets run. Beside other
-jobs on a 2-core machine, compare with ``OMP_NUM_THREADS=1``: two OpenMP threads on busy cores
-are several times slower than one.
+the device, (1) the cost of ``segment.train.Trainer`` steps (forward, backward, AdamW; float32)
+per training image, timed after one warm-up step with the batches already loaded, at the
+preset's batch size (resnet50-fpn on the CPU: ``--resnet50-batch``), and (2) inference ms per
+frame of ``segment.predict.Segmenter`` (the model resizes each frame to the preset's
+``min_size`` / ``max_size`` and pastes masks back at 640x480). On the CPU, ``cpu-small`` runs
+with oneDNN free and limited to AVX2 (``benchmarks.isa``: what an AVX2-only CPU runs), beside
+``cpu-small`` in its wider shape (a ResNet-18 backbone at 192x256: the shape it had before its
+ResNet-10 at 144x192), with the ratio of the two; resnet50-fpn only with ``--cpu-resnet50``
+(minutes per step); on CUDA, when available, both presets run. Beside other jobs on a 2-core
+machine, compare with ``OMP_NUM_THREADS=1``: two OpenMP threads on busy cores are several times
+slower than one.
 """
 from __future__ import annotations
 
 import argparse
+import json
 import os
 import sys
 import tempfile
@@ -27,6 +31,7 @@ from torch.utils.data import DataLoader
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests"))
 from lacnet_fixtures import write_synthetic  # noqa: E402
 
+from benchmarks.isa import run_children  # noqa: E402
 import manifests  # noqa: E402
 from segment.data import collate  # noqa: E402
 from segment.predict import Segmenter  # noqa: E402
@@ -34,10 +39,11 @@ from segment.presets import PRESETS  # noqa: E402
 from segment.train import TrainConfig, Trainer  # noqa: E402
 
 
-def train_rate(manifest: Path, preset: str, batch: int, steps: int, out: Path, device: str) -> tuple[float, Trainer]:
-    """Images/s of ``steps`` training steps of ``preset`` with ``batch`` images a step."""
-    config = TrainConfig.from_preset(preset, manifest=str(manifest), out=str(out / f"{preset}-{device}"),
-                                     batch_size=batch, num_workers=0, device=device)
+def train_rate(manifest: Path, preset: str, batch: int, steps: int, out: Path, device: str,
+               **overrides) -> tuple[float, Trainer]:
+    """Images/s of ``steps`` training steps of ``preset`` (with ``overrides``), ``batch`` images a step."""
+    config = TrainConfig.from_preset(preset, manifest=str(manifest), out=str(out / f"{preset}-{device}-{len(overrides)}"),
+                                     batch_size=batch, num_workers=0, device=device, **overrides)
     trainer = Trainer(config, resume=False)
     loaded = list(DataLoader(trainer.data, batch_sampler=trainer.batches, collate_fn=collate))
     trainer.train_step(*loaded[0])
@@ -73,6 +79,27 @@ def sync(device: str) -> None:
         torch.cuda.synchronize()
 
 
+# cpu-small in the wider shape it had before (module docstring)
+WIDER_SHAPE = {"backbone": "resnet18", "min_size": 192, "max_size": 256}
+
+
+def costs(manifest: Path, name: str, batch: int, args: argparse.Namespace, out: Path, device: str,
+          **overrides) -> tuple[float, float]:
+    """(training ms per image, inference ms per frame) of preset ``name`` with ``overrides``."""
+    rate, trainer = train_rate(manifest, name, batch, args.steps, out, device, **overrides)
+    return 1000 / rate, inference_ms(trainer, manifest, args.frames, device)
+
+
+def child(args: argparse.Namespace) -> None:
+    """``cpu-small`` and its wider shape on the CPU in this process, printed as one JSON line."""
+    with tempfile.TemporaryDirectory() as tmp:
+        manifest = write_synthetic(Path(tmp) / "data", images=args.images, height=480, width=640)
+        batch = min(PRESETS["cpu-small"].batch_size, args.images)
+        rows = {"cpu-small": costs(manifest, "cpu-small", batch, args, Path(tmp), "cpu"),
+                "cpu-small, wider shape": costs(manifest, "cpu-small", batch, args, Path(tmp), "cpu", **WIDER_SHAPE)}
+    print(json.dumps({"rows": rows, "isa": torch.backends.cpu.get_cpu_capability()}))
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--images", type=int, default=8, help="synthetic 640x480 scenes")
@@ -80,21 +107,32 @@ def main() -> None:
     parser.add_argument("--frames", type=int, default=4, help="timed inference frames per preset")
     parser.add_argument("--resnet50-batch", type=int, default=2, help="resnet50-fpn's batch on the CPU")
     parser.add_argument("--cpu-resnet50", action="store_true", help="also time resnet50-fpn on the CPU")
+    parser.add_argument("--child", action="store_true", help=argparse.SUPPRESS)
     args = parser.parse_args()
-    devices = ["cpu"] + (["cuda"] if torch.cuda.is_available() else [])
+    if args.child:
+        return child(args)
+    print(f"torch {torch.__version__}, {torch.get_num_threads()} threads, {args.images} synthetic 640x480 "
+          f"scenes, load average {os.getloadavg()[0]:.1f} (other jobs on the machine slow every figure)")
+    limits = run_children("benchmarks.segment", [f"--images={args.images}", f"--steps={args.steps}",
+                                                 f"--frames={args.frames}"])
+    print("\n| float32 on the CPU | " + " | ".join(f"oneDNN {name} ({r['isa']})" for name, r in limits.items()) + " |")
+    print("|---|" + "---|" * len(limits))
+    for row in next(iter(limits.values()))["rows"]:
+        print(f"| {row}: training ms per image / inference ms per frame | " + " | ".join(
+            f"{r['rows'][row][0]:.0f} / {r['rows'][row][1]:.0f}" for r in limits.values()) + " |")
+    print("| wider shape / cpu-small, training | " + " | ".join(
+        f"{r['rows']['cpu-small, wider shape'][0] / r['rows']['cpu-small'][0]:.2f}x" for r in limits.values()) + " |")
+    devices = ["cuda"] if torch.cuda.is_available() else []
     with tempfile.TemporaryDirectory() as tmp:
         manifest = write_synthetic(Path(tmp) / "data", images=args.images, height=480, width=640)
-        print(f"torch {torch.__version__}, {torch.get_num_threads()} threads, {args.images} synthetic 640x480 "
-              f"scenes, load average {os.getloadavg()[0]:.1f} (other jobs on the machine slow every figure)")
-        for device in devices:
+        for device in devices + (["cpu"] if args.cpu_resnet50 else []):
             for name, preset in PRESETS.items():
-                if device == "cpu" and name == "resnet50-fpn" and not args.cpu_resnet50:
+                if device == "cpu" and name != "resnet50-fpn":
                     continue
-                batch = args.resnet50_batch if device == "cpu" and name == "resnet50-fpn" else preset.batch_size
-                rate, trainer = train_rate(manifest, name, min(batch, args.images), args.steps, Path(tmp), device)
-                ms = inference_ms(trainer, manifest, args.frames, device)
+                batch = args.resnet50_batch if device == "cpu" else preset.batch_size
+                train_ms, ms = costs(manifest, name, min(batch, args.images), args, Path(tmp), device)
                 print(f"{device:4s} {name:12s} {preset.backbone} {preset.min_size}:{preset.max_size}px batch "
-                      f"{batch:2d}: train {rate:6.2f} images/s, inference {ms:7.1f} ms per 640x480 frame")
+                      f"{batch:2d}: train {train_ms:6.0f} ms per image, inference {ms:7.1f} ms per 640x480 frame")
 
 
 if __name__ == "__main__":

@@ -1,20 +1,24 @@
-"""Training throughput of the ``paper`` and ``cpu-small`` presets here, and the data loader's alone.
+"""Training cost of the ``paper`` and ``cpu-small`` presets here, and the data loader's alone.
 
     python -m benchmarks.train [--images 24] [--steps 3] [--paper-batch 4]
 
-On synthetic 640x480 scenes (tests/lacnet_fixtures.py) it prints samples/s of
+On synthetic 640x480 scenes (tests/lacnet_fixtures.py) it prints
 (1) the loader alone: ``InstanceCrops`` + ``ImageGroupedSampler`` through a ``DataLoader`` in
-this process (0 workers, so one core), at each preset's crop size, and
-(2) training steps (forward, backward, AdamW; channels-last) through ``lacnet.train.Trainer``,
-timed after one warm-up step, in float32 and with mixed precision (bf16 autocast where the CPU
-has native bf16, ``lacnet.train.amp_settings``; else the two rows are both float32), with the
-ratio of the two, and the ratio loader / step, which should be at least 3. The paper preset's
-batch of 32 takes minutes per step on a CPU, so it is measured with a smaller batch
-(``--paper-batch``); samples/s hardly depends on it on a CPU.
+this process (0 workers, so one core), at each preset's crop size, against what training takes;
+(2) the cost of a training step (forward, backward, AdamW; channels-last, through
+``lacnet.train.Trainer``, timed after one warm-up step) in ms per crop, float32, with oneDNN free
+and limited to AVX2 (``benchmarks.isa``: what an AVX2-only CPU runs), for ``cpu-small`` and for
+``cpu-small`` in the shape of the paper's encoders (depth encoder the RGB backbone's, layer4 at
+stride 1, 128 px crops: the shape ``cpu-small`` had before its narrow depth encoder), with the
+ratio of the two; and the ``paper`` preset, whose batch of 32 takes minutes per step on a CPU,
+at a smaller batch (``--paper-batch``; crops/s hardly depends on it on a CPU);
+(3) with mixed precision (bf16 autocast where the CPU has native bf16 and oneDNN may use it,
+``lacnet.train.amp_settings``; else float32 again) against float32, oneDNN free.
 """
 from __future__ import annotations
 
 import argparse
+import json
 import os
 import sys
 import tempfile
@@ -27,6 +31,7 @@ from torch.utils.data import DataLoader
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests"))
 from lacnet_fixtures import write_synthetic  # noqa: E402
 
+from benchmarks.isa import run_children  # noqa: E402
 from lacnet.data import ImageGroupedSampler, InstanceCrops  # noqa: E402
 from lacnet.presets import PRESETS  # noqa: E402
 from lacnet.train import Ranks, TrainConfig, Trainer, amp_settings  # noqa: E402
@@ -41,10 +46,11 @@ def loader_rate(manifest: Path, size: int, batch: int) -> float:
     return count / (time.perf_counter() - start)
 
 
-def step_rate(manifest: Path, preset: str, batch: int, steps: int, out: Path, *, amp: bool) -> float:
-    """Samples/s of ``steps`` training steps of ``preset`` with global batch ``batch``."""
-    config = TrainConfig.from_preset(preset, manifest=str(manifest), out=str(out / f"{preset}-{amp}"),
-                                     batch_size=batch, num_workers=0, device="cpu", amp=amp)
+def step_seconds(manifest: Path, preset: str, batch: int, steps: int, out: Path, *, amp: bool,
+                 **overrides) -> float:
+    """Seconds per training step of ``preset`` (with ``overrides``) at global batch ``batch``."""
+    config = TrainConfig.from_preset(preset, manifest=str(manifest), out=str(out / f"{preset}-{amp}-{len(overrides)}"),
+                                     batch_size=batch, num_workers=0, device="cpu", amp=amp, **overrides)
     trainer = Trainer(config, Ranks.start("cpu"), resume=False)
     batches = iter(DataLoader(trainer.crops, batch_size=batch, sampler=trainer.sampler))
     loaded = [next(batches) for _ in range(steps + 1)]
@@ -52,30 +58,60 @@ def step_rate(manifest: Path, preset: str, batch: int, steps: int, out: Path, *,
     start = time.perf_counter()
     for b in loaded[1:]:
         trainer.train_step(iter([b]))
-    return steps * batch / (time.perf_counter() - start)
+    return (time.perf_counter() - start) / steps
+
+
+# cpu-small in the shape of the paper's encoders, at the crop size it had with them
+PAPER_SHAPE = {"depth_backbone": "same", "layer4_stride": 1, "size": 128}
+
+
+def child(args: argparse.Namespace) -> None:
+    """Measure every row of (2) and (3) in this process and print them as one JSON line."""
+    with tempfile.TemporaryDirectory() as tmp:
+        manifest = write_synthetic(Path(tmp) / "data", images=args.images, height=480, width=640)
+        small = PRESETS["cpu-small"].batch_size
+        rows = {"cpu-small": (small, step_seconds(manifest, "cpu-small", small, args.steps, Path(tmp), amp=False)),
+                "cpu-small, paper's encoders": (small, step_seconds(manifest, "cpu-small", small, args.steps,
+                                                                    Path(tmp), amp=False, **PAPER_SHAPE)),
+                "paper": (args.paper_batch, step_seconds(manifest, "paper", args.paper_batch, 1, Path(tmp), amp=False))}
+        mixed = step_seconds(manifest, "cpu-small", small, args.steps, Path(tmp), amp=True)
+        dtype = amp_settings(torch.device("cpu"), True)[0]
+    print(json.dumps({"ms_per_crop": {k: 1000 * sec / batch for k, (batch, sec) in rows.items()},
+                      "amp_ms_per_crop": 1000 * mixed / small, "amp": str(dtype),
+                      "isa": torch.backends.cpu.get_cpu_capability()}))
 
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--images", type=int, default=24, help="synthetic 640x480 scenes")
-    parser.add_argument("--steps", type=int, default=3, help="timed steps per preset")
+    parser.add_argument("--steps", type=int, default=3, help="timed steps per row")
     parser.add_argument("--paper-batch", type=int, default=4, help="batch for the paper preset")
+    parser.add_argument("--child", action="store_true", help=argparse.SUPPRESS)
     args = parser.parse_args()
+    if args.child:
+        return child(args)
+    print(f"torch {torch.__version__}, {torch.get_num_threads()} threads, {args.images} synthetic 640x480 scenes, "
+          f"load average {os.getloadavg()[0]:.1f} (other jobs on the machine slow every figure)")
+    limits = run_children("benchmarks.train", [f"--images={args.images}", f"--steps={args.steps}",
+                                               f"--paper-batch={args.paper_batch}"])
+    print("\n| float32, ms per crop | " + " | ".join(f"oneDNN {name} ({r['isa']})" for name, r in limits.items()) + " |")
+    print("|---|" + "---|" * len(limits))
+    for row in next(iter(limits.values()))["ms_per_crop"]:
+        print(f"| {row} | " + " | ".join(f"{r['ms_per_crop'][row]:.0f}" for r in limits.values()) + " |")
+    print("| paper's encoders / cpu-small | " + " | ".join(
+        f"{r['ms_per_crop']['cpu-small, paper' + chr(39) + 's encoders'] / r['ms_per_crop']['cpu-small']:.2f}x"
+        for r in limits.values()) + " |")
+    free = limits["all"]
+    print(f"\ncpu-small with amp ({free['amp']}): {free['amp_ms_per_crop']:.0f} ms per crop, "
+          f"{free['ms_per_crop']['cpu-small'] / free['amp_ms_per_crop']:.2f}x float32's speed")
     with tempfile.TemporaryDirectory() as tmp:
         manifest = write_synthetic(Path(tmp) / "data", images=args.images, height=480, width=640)
-        print(f"torch {torch.__version__}, {torch.get_num_threads()} threads, "
-              f"{args.images} synthetic 640x480 scenes, load average {os.getloadavg()[0]:.1f} "
-              "(other jobs on the machine slow every figure)")
         for name, preset in PRESETS.items():
             batch = args.paper_batch if name == "paper" else preset.batch_size
             loader = loader_rate(manifest, preset.size, batch)
-            fp32 = step_rate(manifest, name, batch, args.steps, Path(tmp), amp=False)
-            mixed = step_rate(manifest, name, batch, args.steps, Path(tmp), amp=True)
-            dtype = amp_settings(torch.device("cpu"), True)[0] or torch.float32
-            print(f"{name:10s} {preset.backbone} {preset.size}px batch {batch:2d}: "
-                  f"train {fp32:7.2f} samples/s float32, {mixed:7.2f} with amp ({dtype}), "
-                  f"{mixed / fp32:4.2f}x; loader alone {loader:7.1f} samples/s, "
-                  f"loader / train {loader / max(fp32, mixed):6.1f}x (target >= 3)")
+            train_rate = 1000 / free["ms_per_crop"][name]
+            print(f"{name:10s} loader alone {loader:7.1f} crops/s at {preset.size} px, "
+                  f"{loader / train_rate:6.1f}x what float32 training takes (target >= 3)")
 
 
 if __name__ == "__main__":

@@ -30,6 +30,7 @@ from grasp.points import (GraspPointError, back_project, grasp_pixel, principal_
 from grasp.regions import REGIONS, split_regions
 from grasp.table import count_by_class, markdown
 from manifests.progress import progress
+from manifests.shard import sha256_file
 
 NO_POINT = "none"
 SURVEY_REGIONS = REGIONS + (NO_POINT,)
@@ -59,11 +60,14 @@ def completed(sample: manifests.Sample, source: VisibleSource, predictor: Predic
 
 
 def source_settings(source: VisibleSource, name: str | None) -> dict:
-    """What a report records of a visible source: its name and what it records of itself."""
-    if name is None and isinstance(source, DetectionsFile):
+    """What a report records of a visible source: its name, a detections file's sha256 and what
+    it records of itself."""
+    is_file = isinstance(source, DetectionsFile)
+    if name is None and is_file:
         name = str(source.path)
     default = VISIBLE_GT if source is ground_truth else getattr(source, "__name__", type(source).__name__)
-    return {"visible": name or default, "visible_source": predictor_record(source)}
+    return {"visible": name or default, "visible_sha256": sha256_file(Path(source.path)) if is_file else None,
+            "visible_source": predictor_record(source)}
 
 
 def visible_words(settings: dict) -> str:

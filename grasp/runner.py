@@ -74,6 +74,7 @@ from grasp.trials import SCENES, Trial, has_provenance, select_target_trials, se
 from grasp.video import Recorder
 from manifests.errors import ConfigError, InputError
 from manifests.progress import progress
+from manifests.shard import sha256_file
 
 __all__ = ["SCENES", "ReplayConfig", "has_provenance", "render_markdown", "replay", "replay_trial", "select_trials"]
 
@@ -216,7 +217,8 @@ def replay(dataset: manifests.Dataset | str | Path, predictor: Predictor, config
     outcomes = OUTCOMES if config.target is None else TARGET_OUTCOMES
     table = count_by_class(records, "outcome", outcomes)
     seconds = [r["seconds"] for r in records]
-    settings = {"manifest": str(ds.path), "split": ds.split, "scene": config.scene,
+    settings = {"manifest": str(ds.path), "manifest_sha256": sha256_file(ds.path), "split": ds.split,
+                "scene": config.scene,
                 "min_occluded": config.min_occluded, "point": config.method, "trials": len(records),
                 "masks": name, "checkpoint": None, "checkpoint_sha256": None, **predictor_record(predictor),
                 **source_settings(visible, visible_name), "target": config.target,

@@ -116,7 +116,8 @@ def load_model(path: str | os.PathLike) -> tuple[torch.nn.Module, dict[str, Any]
     try:
         chosen = options(config)
         model = LACNet(modality=config["modality"], fusion=config["fusion"], backbone=config["backbone"],
-                       mask_scales=chosen["mask_scales"], upsample=chosen["upsample"])
+                       mask_scales=chosen["mask_scales"], upsample=chosen["upsample"],
+                       depth_backbone=chosen["depth_backbone"], layer4_stride=chosen["layer4_stride"])
         model.load_state_dict(payload["model"])
     except (ValueError, RuntimeError, KeyError, TypeError) as exc:
         reason = (str(exc).splitlines() or [type(exc).__name__])[0]

@@ -27,21 +27,32 @@ from __future__ import annotations
 import os
 import pickle
 from pathlib import Path
-from typing import Callable
+from typing import Any, Callable
 
 import torch
 import torch.nn.functional as F
 from torch import Tensor, nn
 from torchvision.models import ResNet, resnet18, resnet34, resnet50
+from torchvision.models.resnet import BasicBlock
 
+from lacnet.presets import BACKBONE_NAMES, LAYER4_STRIDES
 from manifests.errors import InputError
 from manifests.shard import sha256_file
 
 MODALITIES = ("rgbd", "rgb", "depth")
 FUSIONS = ("linear", "conv1x1", "concat6")
 UPSAMPLES = ("nearest", "bilinear")
-BACKBONES: dict[str, Callable[..., ResNet]] = {
-    "resnet18": resnet18, "resnet34": resnet34, "resnet50": resnet50}
+
+
+def resnet10(*, weights: None = None, **kwargs: Any) -> ResNet:
+    """A torchvision ResNet of one BasicBlock per stage (ResNet-18's channels, half its blocks):
+    the narrow depth encoder of ``cpu-small``; there are no ImageNet weights for it."""
+    if weights is not None:
+        raise ValueError("resnet10: no pretrained weights exist")
+    return ResNet(BasicBlock, [1, 1, 1, 1], **kwargs)
+
+
+BACKBONES: dict[str, Callable[..., ResNet]] = dict(zip(BACKBONE_NAMES, (resnet10, resnet18, resnet34, resnet50)))
 
 
 def conv_bn_relu(in_channels: int, out_channels: int) -> nn.Sequential:
@@ -63,10 +74,12 @@ def load_backbone_state(path: str | os.PathLike) -> tuple[dict[str, Tensor], str
 
 
 class ResNetStages(nn.Module):
-    """The four stages of a torchvision ResNet, layer4 at stride 1, classifier dropped.
+    """The four stages of a torchvision ResNet, layer4 at stride ``layer4_stride``, classifier
+    dropped.
 
     ``forward(x)`` returns the stage outputs [layer1, layer2, layer3, layer4] at strides
-    4, 8, 16, 16 with ``self.channels`` channels.
+    4, 8, 16, 16 (paper, ``layer4_stride=1``) or 4, 8, 16, 32 (``layer4_stride=2``, torchvision's
+    own, a quarter of layer4's work) with ``self.channels`` channels.
 
     .. note::
         torchvision's ``replace_stride_with_dilation`` only exists for Bottleneck; like the
@@ -74,7 +87,7 @@ class ResNetStages(nn.Module):
         which works for BasicBlock (ResNet-18/34) too.
     """
 
-    def __init__(self, *, arch: str, in_channels: int = 3,
+    def __init__(self, *, arch: str, in_channels: int = 3, layer4_stride: int = 1,
                  state: dict[str, Tensor] | None = None) -> None:
         super().__init__()
         net = BACKBONES[arch](weights=None)
@@ -86,9 +99,10 @@ class ResNetStages(nn.Module):
                                  f"{str(exc).splitlines()[0]}") from None
         if in_channels != 3:
             net.conv1 = self._widen_stem(net.conv1, in_channels, pretrained=state is not None)
-        for module in net.layer4[0].modules():
-            if isinstance(module, nn.Conv2d):
-                module.stride = (1, 1)
+        if layer4_stride == 1:
+            for module in net.layer4[0].modules():
+                if isinstance(module, nn.Conv2d):
+                    module.stride = (1, 1)
         self.stem = nn.Sequential(net.conv1, net.bn1, net.relu, net.maxpool)
         self.layer1, self.layer2, self.layer3, self.layer4 = (
             net.layer1, net.layer2, net.layer3, net.layer4)
@@ -186,8 +200,9 @@ class CompletionHead(nn.Module):
     """Attention-guided decoder: fused stages + visible mask -> (visible, amodal) logits at S/2.
 
     conv3x3 C4 -> 256 on the adapted stage-4 features, concat attention map and mask (258 ch),
-    258 -> 258 -> 128 at S/16, + stage-3 skip, up to S/8, 128 -> 64, then two ``MaskBranch``
-    (given the mask at every scale with ``mask_scales``).
+    258 -> 258 -> 128 at stage 4's scale (S/16, or S/32 then up to S/16 when layer4 has stride
+    2), + stage-3 skip, up to S/8, 128 -> 64, then two ``MaskBranch`` (given the mask at every
+    scale with ``mask_scales``).
     """
 
     def __init__(self, *, channels: tuple[int, int, int, int], mask_scales: bool = False) -> None:
@@ -206,7 +221,10 @@ class CompletionHead(nn.Module):
         mask = F.interpolate(visible, size=s4.shape[-2:], mode="nearest")
         feat, attention = self.attention(s4, mask)
         x = torch.cat([self.reduce(feat), attention.to(feat.dtype), mask.to(feat.dtype)], dim=1)
-        x = self.block16(x) + self.skip3(s3)
+        x = self.block16(x)
+        if x.shape[-2:] != s3.shape[-2:]:
+            x = upsample2(x)
+        x = x + self.skip3(s3)
         x = self.block8(upsample2(x))
         return self.visible(x, s2, s1, visible), self.amodal(x, s2, s1, visible)
 
@@ -225,35 +243,47 @@ class LACNet(nn.Module):
     - ``modality="rgb"`` or ``"depth"``: one backbone on that input; ``fusion`` is unused.
     - ``backbone_weights``: a torchvision ImageNet state-dict file for the backbone(s), else
       random init; ``self.backbone_init`` records which (``"random"`` or the file's sha256).
-    - ``mask_scales``, ``upsample``: the options beyond the paper (module docstring).
+    - ``mask_scales``, ``upsample``, ``depth_backbone`` (the depth encoder's own architecture,
+      ``"same"``: the paper's, ``backbone``) and ``layer4_stride`` (2: torchvision's stride
+      instead of the paper's 1): the options beyond the paper (module docstring).
 
     .. note::
         In ``conv1x1`` the head's stage 1-3 skips come from the RGB backbone, since only the
-        last stage is fused in that ablation.
+        last stage is fused in that ablation. ImageNet weights go to the depth encoder only when
+        it has the RGB backbone's architecture (else it starts from random initialisation).
     """
 
     def __init__(self, *, modality: str = "rgbd", fusion: str = "linear",
                  backbone: str = "resnet50",
                  backbone_weights: str | os.PathLike | None = None,
-                 mask_scales: bool = False, upsample: str = "nearest") -> None:
+                 mask_scales: bool = False, upsample: str = "nearest", depth_backbone: str = "same",
+                 layer4_stride: int = 1) -> None:
         super().__init__()
+        depth_arch = backbone if depth_backbone == "same" else depth_backbone
         for name, value, allowed in (("modality", modality, MODALITIES),
                                      ("fusion", fusion, FUSIONS),
                                      ("backbone", backbone, tuple(BACKBONES)),
-                                     ("upsample", upsample, UPSAMPLES)):
+                                     ("depth_backbone", depth_arch, tuple(BACKBONES)),
+                                     ("upsample", upsample, UPSAMPLES),
+                                     ("layer4_stride", layer4_stride, LAYER4_STRIDES)):
             if value not in allowed:
                 raise ValueError(f"LACNet: unknown {name} {value!r}; expected one of {allowed}")
         self.modality, self.fusion, self.backbone = modality, fusion, backbone
-        self.upsample = upsample
+        self.upsample, self.layer4_stride = upsample, layer4_stride
         state, self.backbone_init = None, "random"
         if backbone_weights is not None:
             state, digest = load_backbone_state(backbone_weights)
             self.backbone_init = f"sha256:{digest}"
         two_streams = modality == "rgbd" and fusion != "concat6"
         in_channels = 6 if modality == "rgbd" and fusion == "concat6" else 3
-        self.encoder = ResNetStages(arch=backbone, in_channels=in_channels, state=state)
-        self.depth_encoder = ResNetStages(arch=backbone, state=state) if two_streams else None
+        self.encoder = ResNetStages(arch=backbone, in_channels=in_channels, layer4_stride=layer4_stride,
+                                    state=state)
+        self.depth_encoder = ResNetStages(arch=depth_arch, layer4_stride=layer4_stride,
+                                          state=state if depth_arch == backbone else None) if two_streams else None
         channels = self.encoder.channels
+        if self.depth_encoder is not None and self.depth_encoder.channels != channels:
+            raise ValueError(f"LACNet: depth_backbone {depth_arch} has channels {self.depth_encoder.channels}, "
+                             f"{backbone} {channels}; the fusion needs them equal")
         fused = channels if fusion == "linear" else channels[-1:]
         self.fusions = nn.ModuleList(LinearFusion(c) for c in fused) if two_streams else None
         self.head = CompletionHead(channels=channels, mask_scales=mask_scales)
@@ -274,9 +304,9 @@ class LACNet(nn.Module):
                                               depth_stages[first_fused:])]
 
     def forward(self, rgb: Tensor, depth: Tensor, visible: Tensor) -> dict[str, Tensor]:
-        size = rgb.shape[-2:]
-        if size[0] % 16 or size[1] % 16:
-            raise ValueError(f"LACNet: crop size {tuple(size)} is not divisible by 16")
+        size, multiple = rgb.shape[-2:], 16 * self.layer4_stride
+        if size[0] % multiple or size[1] % multiple:
+            raise ValueError(f"LACNet: crop size {tuple(size)} is not divisible by {multiple}")
         visible_logits, amodal_logits = self.head(self.encode(rgb, depth), visible)
         resize = ({"mode": "bilinear", "align_corners": False} if self.upsample == "bilinear"
                   else {"mode": "nearest"})

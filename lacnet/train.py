@@ -131,8 +131,12 @@ def warmup_linear(warmup: int, total: int):
 
 
 def cpu_has_bf16() -> bool:
-    """Whether this CPU computes bf16 natively (AVX512-BF16 or AMX); emulated bf16 is slower
+    """Whether this CPU computes bf16 natively (AVX512-BF16 or AMX) and oneDNN may use it (an
+    ``ONEDNN_MAX_CPU_ISA`` below those, e.g. ``AVX2``, rules it out); emulated bf16 is slower
     than float32."""
+    limit = os.environ.get("ONEDNN_MAX_CPU_ISA", "").upper()
+    if limit and limit != "ALL" and not any(isa in limit for isa in ("BF16", "AMX")):
+        return False
     probes = ("_is_avx512_bf16_supported", "_is_amx_tile_supported")
     return any(getattr(torch.cpu, name, lambda: False)() for name in probes)
 
@@ -265,7 +269,8 @@ class Trainer:
         self.model = LACNet(modality=config.modality, fusion=config.fusion,
                             backbone=config.backbone,
                             backbone_weights=None if resume else config.backbone_weights,
-                            mask_scales=config.mask_scales, upsample=config.upsample)
+                            mask_scales=config.mask_scales, upsample=config.upsample,
+                            depth_backbone=config.depth_backbone, layer4_stride=config.layer4_stride)
         self.backbone_init = self.model.backbone_init
         self.amp_dtype, scale_loss = amp_settings(ranks.device, config.amp)
         self.model.to(device=ranks.device, memory_format=torch.channels_last)

@@ -20,11 +20,10 @@ from __future__ import annotations
 
 import os
 from dataclasses import fields
-from typing import Callable
 
 import torch
 from torch import Tensor, nn
-from torchvision.models import ResNet, resnet18, resnet34, resnet50
+from torchvision.models import ResNet
 from torchvision.models.detection import MaskRCNN
 from torchvision.models.detection.anchor_utils import AnchorGenerator
 from torchvision.models.detection.backbone_utils import BackboneWithFPN
@@ -35,14 +34,12 @@ from torchvision.ops import MultiScaleRoIAlign
 from torchvision.ops.misc import FrozenBatchNorm2d
 
 from lacnet.data import IMAGENET_MEAN, IMAGENET_STD
-from lacnet.model import load_backbone_state
+from lacnet.model import BACKBONES, load_backbone_state
 from manifests.errors import ConfigError, InputError
 from segment.heads import SharedBoxPredictor, SharedMaskPredictor, score_by_foreground
 from segment.presets import Schedule
 
 INPUTS = ("rgbd", "rgb")
-BACKBONES: dict[str, Callable[..., ResNet]] = {
-    "resnet18": resnet18, "resnet34": resnet34, "resnet50": resnet50}
 ASPECT_RATIOS = (0.5, 1.0, 2.0)
 STANDARD_WIDTH = 64
 FEATURE_MAPS = ["0", "1", "2", "3"]

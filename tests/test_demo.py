@@ -1,23 +1,37 @@
-"""`amodal demo --quick` runs every stage on tiny data and writes the report; a rerun reuses it;
-benchmarks.demo_seeds reads its folder and judges claims over seeds; benchmarks.text_targets
-replays every held-out target of it."""
+"""`amodal demo --quick` runs every stage on tiny data and writes the report; a rerun of the same
+job reuses it, another job into its folder is refused; a changed segmenter makes its detections
+recomputed; benchmarks.demo_seeds reads its folder and judges claims over seeds;
+benchmarks.text_targets replays every held-out target of it."""
 import json
 
 import pytest
+import torch
 
 from amodal.cli import main
+from amodal.raw_frames import detections_file
 from benchmarks import text_targets
 from benchmarks.demo_seeds import read_run, table, verdicts
 
 
-def test_quick_demo_writes_the_report_and_resumes(tmp_path, capsys):
-    out = tmp_path / "demo"
+@pytest.fixture(scope="module")
+def quick_demo(tmp_path_factory):
+    out = tmp_path_factory.mktemp("quick") / "demo"
     assert main(["demo", "--out", str(out), "--quick"]) == 0
+    return out
+
+
+def test_quick_demo_writes_the_report(quick_demo):
+    out = quick_demo
     report = (out / "report.md").read_text()
     for heading in ("## Settings", "## Held-out evaluation", "## Grasp replay", "## The paper's claims at this scale"):
         assert heading in report
     assert "| setting | value |\n|---|---|\n| training scenes | 3 |\n" in report
-    assert "| objects per scene | 2 to 3 |" in report and "DemoPlan(" not in report
+    assert "| objects per scene | 2 to 3 |" in report and "DemoPlan(" not in report and "later minutes" not in report
+    stages = json.loads((out / "stages.json").read_text())
+    assert list(stages) == [f"[{i}/6]" for i in range(1, 7)]
+    assert "| seed | 0 |" in report and "| cpu isa | " in report and "| amp | " in report
+    assert f"| torch | {torch.__version__} |" in report
+    assert f"| minutes, stage 2/6 | {stages['[2/6]']:.1f} |" in report
     for method in ("visible (baseline)", "convex hull (baseline)", "LAC-Net (cpu-small)"):
         assert f"| {method} |" in report
         assert f"| {method} | segmenter |" in report and f"| {method} | ground truth |" in report
@@ -32,10 +46,46 @@ def test_quick_demo_writes_the_report_and_resumes(tmp_path, capsys):
     assert '<a href="browse/index.html">' in page and '<img src="figures/samples.png"' in page
     assert "<th>method</th>" in page and (out / "browse/index.html").exists()
     assert (out / "browse/data/instances.js").exists(), "the browser shows LAC-Net's per-instance results"
-    before = (out / "eval/lacnet.json").stat().st_mtime_ns
+
+
+def test_the_same_job_resumes_and_another_is_refused(quick_demo, capsys):
+    out = quick_demo
+    saved = {p: p.stat().st_mtime_ns for p in sorted((out / "eval").glob("*.json")) + sorted((out / "grasp").glob("*.json"))}
+    before = (out / "report.md").read_text()
     assert main(["demo", "--out", str(out), "--quick"]) == 0
-    assert (out / "eval/lacnet.json").stat().st_mtime_ns == before
     assert "wrote" in capsys.readouterr().out
+    assert {p: p.stat().st_mtime_ns for p in saved} == saved, "every report of the job is reused"
+    settings = before.index("## Held-out evaluation")
+    assert (out / "report.md").read_text()[settings:] == before[settings:]
+    for args, differs in ((["--quick", "--seed", "2"], "seed: 0 -> 2"), ([], "quick: True -> False")):
+        assert main(["demo", "--out", str(out), *args]) == 2
+        err = capsys.readouterr().err
+        assert f"{out}: holds a different demo job" in err and differs in err
+
+
+def test_a_changed_segmenter_makes_its_detections_recomputed(quick_demo, tmp_path):
+    out = quick_demo
+    segmenter, heldout = out / "segment/checkpoint.pt", out / "data/heldout/manifest.json"
+    found = out / "segment/heldout-detections.npz"
+    made = found.stat().st_mtime_ns
+    assert detections_file(segmenter, heldout) == found and found.stat().st_mtime_ns == made
+    changed = tmp_path / "segment" / "checkpoint.pt"
+    changed.parent.mkdir()
+    payload = torch.load(segmenter, weights_only=False)
+    name = next(iter(payload["model"]))
+    payload["model"][name] = payload["model"][name] + 1.0
+    torch.save(payload, changed)
+    (changed.parent / found.name).write_bytes(found.read_bytes())
+    (changed.parent / "heldout-detections.json").write_text((out / "segment/heldout-detections.json").read_text())
+    copied = (changed.parent / found.name).stat().st_mtime_ns
+    assert detections_file(changed, heldout) == changed.parent / found.name
+    assert (changed.parent / found.name).stat().st_mtime_ns != copied, "the detections were made again"
+    record = json.loads((changed.parent / "heldout-detections.json").read_text())
+    assert record["segmenter_sha256"] != json.loads((out / "segment/heldout-detections.json").read_text())["segmenter_sha256"]
+
+
+def test_the_seed_benchmarks_read_the_demo_folder(quick_demo, capsys):
+    out = quick_demo
     runs = [read_run(out)]
     assert runs[0]["miou"]["lacnet"]["miou_full"] == pytest.approx(
         json.loads((out / "eval/lacnet.json").read_text())["instance"]["miou_full"])

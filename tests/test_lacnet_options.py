@@ -30,8 +30,38 @@ def test_the_paper_preset_has_every_option_off():
     assert {k: getattr(PAPER, k) for k in PAPER_OPTIONS} == PAPER_OPTIONS
     assert options({"modality": "rgbd", "upsample": "bilinear"}) == PAPER_OPTIONS | {"upsample": "bilinear"}
     assert options({}) == PAPER_OPTIONS, "a checkpoint made before the options has the paper's layout"
-    assert PAPER_OPTIONS == {"mask_scales": False, "upsample": "nearest", "loss": "bce", "hidden_weight": 1.0,
-                             "union_visible": False, "flip_average": False}
+    assert PAPER_OPTIONS == {"mask_scales": False, "upsample": "nearest", "depth_backbone": "same", "layer4_stride": 1,
+                             "loss": "bce", "hidden_weight": 1.0, "union_visible": False, "flip_average": False}
+
+
+def test_a_resnet10_depth_encoder_has_one_block_per_stage_and_the_rgb_channels():
+    wide, narrow = LACNet(backbone="resnet18"), LACNet(backbone="resnet18", depth_backbone="resnet10")
+    assert [len(getattr(narrow.depth_encoder, f"layer{k}")) for k in range(1, 5)] == [1, 1, 1, 1]
+    assert [len(getattr(narrow.encoder, f"layer{k}")) for k in range(1, 5)] == [2, 2, 2, 2]
+    assert narrow.depth_encoder.channels == narrow.encoder.channels == (64, 128, 256, 512)
+    count = lambda m: sum(p.numel() for p in m.parameters())  # noqa: E731
+    assert count(narrow.depth_encoder) < 0.5 * count(wide.depth_encoder)
+    assert count(narrow.encoder) == count(wide.encoder)
+    with pytest.raises(ValueError, match="channels"):
+        LACNet(backbone="resnet50", depth_backbone="resnet10")
+    with pytest.raises(ValueError, match="depth_backbone"):
+        LACNet(backbone="resnet18", depth_backbone="resnet11")
+
+
+def test_layer4_at_stride_2_halves_stage_4_and_the_head_still_returns_full_size_logits():
+    rgb, depth, visible = inputs(size=64)
+    for stride, side in ((1, 4), (2, 2)):
+        torch.manual_seed(0)
+        model = LACNet(backbone="resnet18", depth_backbone="resnet10", layer4_stride=stride).eval()
+        with torch.no_grad():
+            stages = model.encode(rgb, depth)
+            out = model(rgb, depth, visible)
+        assert [s.shape[-1] for s in stages] == [16, 8, 4, side]
+        assert out["amodal"].shape == out["visible"].shape == (2, 1, 64, 64)
+    with pytest.raises(ValueError, match="divisible by 32"):
+        model(*inputs(size=48))
+    with pytest.raises(ValueError, match="layer4_stride"):
+        LACNet(backbone="resnet18", layer4_stride=3)
 
 
 def test_mask_scales_feeds_the_mask_to_every_decoder_step():
@@ -140,7 +170,7 @@ def test_flip_average_averages_a_crop_with_its_mirror_image():
 
 
 def test_reports_record_the_prediction_options_and_grasps_predict_without_the_average(tmp_path):
-    from amodal.demo import GraspJob, cached, current
+    from amodal.demo import GraspJob, cached, current, made_from
     from evaluation import BASELINES, evaluate
     manifest = write_synthetic(tmp_path / "data", images=2, val_images=0)
     assert main(["train", "--manifest", str(manifest), "--preset", "cpu-small", "--size", "32", "--batch-size", "2",
@@ -149,16 +179,17 @@ def test_reports_record_the_prediction_options_and_grasps_predict_without_the_av
     path = tmp_path / "eval.json"
     path.write_text(json.dumps(evaluate(manifest, load_predictor(checkpoint, flip_average=False))))
     averaged = load_predictor(checkpoint)
-    assert current(path, averaged) is None, "the checkpoint predicts with the mirror-image average"
-    fresh = cached(path, averaged, lambda p: evaluate(manifest, p))
+    inputs = made_from(manifest)
+    assert current(path, averaged, inputs) is None, "the checkpoint predicts with the mirror-image average"
+    fresh = cached(path, averaged, inputs, lambda p: evaluate(manifest, p))
     assert fresh["settings"]["flip_average"] is True and json.loads(path.read_text()) == json.loads(json.dumps(fresh))
 
     def fail(predictor) -> dict:
         raise AssertionError("a current report is not recomputed")
-    assert cached(path, load_predictor(checkpoint), fail)["settings"]["checkpoint_sha256"] == \
+    assert cached(path, load_predictor(checkpoint), inputs, fail)["settings"]["checkpoint_sha256"] == \
         fresh["settings"]["checkpoint_sha256"]
-    assert current(path, load_predictor(checkpoint, flip_average=False)) is None
-    assert current(path, BASELINES["visible"]) is not None, "a baseline records nothing to differ in"
+    assert current(path, load_predictor(checkpoint, flip_average=False), inputs) is None
+    assert current(path, BASELINES["visible"], inputs) is not None, "a baseline records nothing to differ in"
     for extra, flag in (([], False), (["--flip-average", "on"], True)):
         assert main(["grasp", "points", "--manifest", str(manifest), "--masks", checkpoint, "--out",
                      str(tmp_path / "points.json"), *extra]) == 0
@@ -172,12 +203,14 @@ def test_options_are_recorded_in_the_checkpoint_and_rebuild_the_model(tmp_path):
     assert main(["train", "--manifest", str(manifest), "--preset", "cpu-small", "--size", "32", "--batch-size", "4",
                  "--steps", "2", "--warmup-steps", "1", "--out", str(tmp_path / "run"), "--mask-scales", "on",
                  "--upsample", "bilinear", "--loss", "bce+dice", "--hidden-weight", "2", "--union-visible", "on",
-                 "--flip-average", "on"]) == 0
+                 "--flip-average", "on", "--depth-backbone", "resnet10", "--layer4-stride", "2"]) == 0
     config = json.loads((tmp_path / "run/config.json").read_text())
     assert {k: config[k] for k in PAPER_OPTIONS} == {"mask_scales": True, "upsample": "bilinear", "loss": "bce+dice",
-                                                     "hidden_weight": 2.0, "union_visible": True, "flip_average": True}
+                                                     "hidden_weight": 2.0, "union_visible": True, "flip_average": True,
+                                                     "depth_backbone": "resnet10", "layer4_stride": 2}
     model, _ = load_model(tmp_path / "run/checkpoint.pt")
-    assert model.head.amodal.mask_scales and model.upsample == "bilinear"
+    assert model.head.amodal.mask_scales and model.upsample == "bilinear" and model.layer4_stride == 2
+    assert len(model.depth_encoder.layer1) == 1
     predictor = load_predictor(tmp_path / "run/checkpoint.pt")
     assert predictor.union_visible and predictor.record["union_visible"] is True and predictor.flip_average
     plain = load_predictor(tmp_path / "run/checkpoint.pt", union_visible=False, flip_average=False)

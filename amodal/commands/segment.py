@@ -3,6 +3,8 @@ from __future__ import annotations
 
 import argparse
 
+from segment.presets import PRESETS
+
 
 def size_pair(text: str) -> tuple[int, int]:
     """``SHORT`` or ``SHORT:LONG`` (pixels) as (min_size, max_size); a bare SHORT allows a long
@@ -40,9 +42,9 @@ def add_train(commands: argparse._SubParsersAction) -> None:
     parser.add_argument("--manifest", required=True, help="training manifest.json (or its folder)")
     parser.add_argument("--split", default="train", help="training split (default: train)")
     parser.add_argument("--out", required=True, help="run folder (RUN)")
-    parser.add_argument("--preset", default="cpu-small", choices=["cpu-small", "resnet50-fpn"],
-                        help="model size and schedule: cpu-small (narrow ResNet-18-FPN sized to train in "
-                             "minutes on two CPU cores at 192x256) or resnet50-fpn (torchvision's "
+    parser.add_argument("--preset", default="cpu-small", choices=list(PRESETS),
+                        help="model size and schedule: cpu-small (narrow ResNet-10-FPN sized to train in "
+                             "minutes on two CPU cores at 144x192) or resnet50-fpn (torchvision's "
                              "ResNet-50-FPN layout at 800 px, for GPUs) (default: cpu-small)")
     parser.add_argument("--input", default="rgbd", choices=["rgbd", "rgb"],
                         help="rgbd: colour plus depth as a fourth channel, as UOAIS-Net; rgb: colour "
@@ -51,7 +53,7 @@ def add_train(commands: argparse._SubParsersAction) -> None:
     parser.add_argument("--batch-size", type=int, default=None, help="images per step (default: the preset's)")
     parser.add_argument("--size", type=size_pair, default=None, metavar="SHORT[:LONG]",
                         help="resize images so the short side is SHORT pixels unless the long side "
-                             "would pass LONG (default: the preset's, cpu-small 192:256)")
+                             "would pass LONG (default: the preset's, cpu-small 144:192)")
     parser.add_argument("--lr", type=float, default=None, help="peak AdamW learning rate (default: the preset's)")
     parser.add_argument("--warmup-steps", type=int, default=None, help="linear warm-up steps (default: the preset's)")
     parser.add_argument("--checkpoint-every", type=int, default=None,

@@ -4,6 +4,7 @@ from __future__ import annotations
 import argparse
 
 from lacnet.crop_box import CROP_BOXES
+from lacnet.presets import BACKBONE_NAMES, LAYER4_STRIDES, PRESETS
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -19,15 +20,15 @@ def register(sub: argparse._SubParsersAction) -> None:
     parser.add_argument("--val-manifest", default=None,
                         help="validation manifest; mIoU full/occ is logged every val_every steps")
     parser.add_argument("--val-split", default="val", help="validation split (default: val)")
-    parser.add_argument("--preset", default="paper", choices=["paper", "cpu-small"],
+    parser.add_argument("--preset", default="paper", choices=list(PRESETS),
                         help="schedule and model size: paper (ResNet-50, 256 px, batch 32, 100K "
-                             "steps) or cpu-small (ResNet-18, 128 px, batch 16, 600 steps)")
+                             "steps) or cpu-small (ResNet-18 RGB and ResNet-10 depth encoders, 96 px, batch 16, 600 steps)")
     parser.add_argument("--modality", default="rgbd", choices=["rgbd", "rgb", "depth"],
                         help="input modality (default: rgbd)")
     parser.add_argument("--fusion", default="linear", choices=["linear", "conv1x1", "concat6"],
                         help="RGB-D fusion: per-stage linear (paper), one 1x1 conv after the "
                              "backbones, or a 6-channel input (default: linear)")
-    parser.add_argument("--backbone", default=None, choices=["resnet18", "resnet34", "resnet50"],
+    parser.add_argument("--backbone", default=None, choices=[b for b in BACKBONE_NAMES if b != "resnet10"],
                         help="backbone (default: the preset's)")
     parser.add_argument("--backbone-weights", default=None,
                         help="torchvision ImageNet state-dict file for the backbones "
@@ -41,6 +42,13 @@ def register(sub: argparse._SubParsersAction) -> None:
     parser.add_argument("--upsample", choices=("nearest", "bilinear"), default=None,
                         help="how the head's half-size logits are resized to the crop: nearest (the paper) "
                              "or bilinear (default: the preset's)")
+    parser.add_argument("--depth-backbone", choices=("same", *BACKBONE_NAMES), default=None,
+                        help="beyond the paper: the depth encoder's architecture (same: the RGB backbone's, "
+                             "the paper; resnet10: one block per stage, about half ResNet-18's work) "
+                             "(default: the preset's)")
+    parser.add_argument("--layer4-stride", type=int, choices=LAYER4_STRIDES, default=None,
+                        help="beyond the paper: stride of both encoders' last stage, 1 (the paper: stage 4 at "
+                             "1/16) or 2 (torchvision's: 1/32, a quarter of its work) (default: the preset's)")
     parser.add_argument("--loss", choices=("bce", "bce+dice"), default=None,
                         help="amodal loss: BCE (the paper) or BCE plus a soft Dice term (default: the preset's)")
     parser.add_argument("--hidden-weight", type=float, default=None,
@@ -101,7 +109,8 @@ def run(args: argparse.Namespace) -> int:
         checkpoint_every=args.checkpoint_every, val_every=args.val_every,
         val_images=args.val_images, log_every=args.log_every, num_workers=args.num_workers,
         device=args.device, amp=not args.no_amp, seed=args.seed,
-        mask_scales=on_off(args.mask_scales), upsample=args.upsample, loss=args.loss,
+        mask_scales=on_off(args.mask_scales), upsample=args.upsample, depth_backbone=args.depth_backbone,
+        layer4_stride=args.layer4_stride, loss=args.loss,
         hidden_weight=args.hidden_weight, union_visible=on_off(args.union_visible),
         flip_average=on_off(args.flip_average))
     path = train(config, resume=args.resume, stop_after=args.stop_after)

@@ -1,0 +1,153 @@
+"""What a demo folder is: the one job it holds, and the minutes each of its stages took.
+
+``<out>/demo.json`` records the job (seed, plan, quick or not, package version, the ``cpu-small``
+presets of LAC-Net and of the segmenter); a demo run into a folder that records another job is an
+input error naming the folder and the fields that differ, and a run of the same job resumes.
+``<out>/stages.json`` holds ``{stage heading: minutes}``, the minutes spent in each stage summed
+over every run of the job, so that a resumed demo's report still shows what each stage cost.
+"""
+from __future__ import annotations
+
+import json
+import logging
+import threading
+import time
+from dataclasses import asdict
+from pathlib import Path
+from typing import Any, Callable
+
+from manifests import atomic
+from manifests.errors import InputError
+
+log = logging.getLogger(__name__)
+
+JOB_NAME = "demo.json"
+STAGES_NAME = "stages.json"
+
+
+def job_record(*, seed: int, quick: bool, plan: Any, chain_plan: Any, version: str) -> dict:
+    """The identity of a demo job: everything that changes what it writes."""
+    from lacnet.presets import get_preset as lacnet_preset
+    from segment.presets import get_preset as segmenter_preset
+    return {"seed": seed, "quick": quick, "plan": asdict(plan), "chain_plan": asdict(chain_plan),
+            "version": version, "lacnet_preset": asdict(lacnet_preset("cpu-small")),
+            "segmenter_preset": asdict(segmenter_preset("cpu-small"))}
+
+
+def differences(old: dict, new: dict) -> list[str]:
+    """``"field: old -> new"`` for each top-level field of two job records that differs (the
+    fields of a nested record named one level down)."""
+    lines = []
+    for key in sorted(set(old) | set(new)):
+        a, b = old.get(key), new.get(key)
+        if a == b:
+            continue
+        if isinstance(a, dict) and isinstance(b, dict):
+            lines += [f"{key}.{k}: {a.get(k)!r} -> {b.get(k)!r}" for k in sorted(set(a) | set(b))
+                      if a.get(k) != b.get(k)]
+        else:
+            lines.append(f"{key}: {a!r} -> {b!r}")
+    return lines
+
+
+def claim(out: Path, record: dict) -> None:
+    """Make ``out`` the folder of the job ``record``: write ``demo.json`` into a new or empty
+    folder, accept one that records the same job, refuse any other (InputError)."""
+    path = out / JOB_NAME
+    # JSON round trip: tuples in the record compare equal to the lists read back
+    record = json.loads(json.dumps(record))
+    if path.exists():
+        try:
+            old = json.loads(path.read_text())
+        except (OSError, json.JSONDecodeError) as exc:
+            raise InputError(f"{path}: unreadable demo record ({exc}); use another --out") from None
+        changed = differences(old, record)
+        if changed:
+            raise InputError(f"{out}: holds a different demo job ({'; '.join(changed)}); "
+                             "use another --out or delete that folder")
+        return
+    if out.exists() and not out.is_dir():
+        raise InputError(f"{out}: not a folder")
+    if out.exists() and any(out.iterdir()):
+        raise InputError(f"{out}: holds files but no demo record ({JOB_NAME}); use an empty or new --out")
+    atomic.write_json(path, record)
+
+
+class StageClock:
+    """Logs each stage's heading and, when the next one starts, how long the last one took; adds
+    each stage's minutes to ``<out>/stages.json``."""
+
+    def __init__(self, out: Path) -> None:
+        self.path = out / STAGES_NAME
+        self.minutes: dict[str, float] = json.loads(self.path.read_text()) if self.path.exists() else {}
+        self.name: str | None = None
+        self.start = self.began = time.monotonic()
+
+    def stage(self, heading: str, *args: Any) -> None:
+        """End the running stage (logging its minutes) and start the one ``heading`` names."""
+        self.done()
+        self.name, self.start = heading.split("]")[0] + "]", time.monotonic()
+        log.info(heading, *args)
+
+    def done(self) -> None:
+        """Log the running stage's minutes, and the total after the last one; record them."""
+        if self.name is None:
+            return
+        took = (time.monotonic() - self.start) / 60
+        log.info("%s took %.1f min (%.1f min so far)", self.name, took, (time.monotonic() - self.began) / 60)
+        self.minutes[self.name] = round(self.minutes.get(self.name, 0.0) + took, 2)
+        atomic.write_json(self.path, self.minutes)
+        self.name = None
+
+
+def watch_training(metrics: Path, *, steps: int, batch_size: int, rest: Callable[[float], float],
+                   after_s: float = 60.0, poll_s: float = 5.0) -> threading.Event:
+    """Log, once training has run ``after_s`` seconds, the minutes the whole demo has left: the
+    training's from its logged rate (``metrics``, a ``metrics.jsonl``) and the later stages'
+    ``rest(samples_per_s)``. Returns the event that stops the watch (set it when training ends)."""
+    stop = threading.Event()
+
+    def watch() -> None:
+        if stop.wait(after_s):
+            return
+        while not stop.is_set():
+            record = last_rate(metrics)
+            if record is not None:
+                step, rate = record
+                left = (steps - step) * batch_size / rate / 60
+                log.info("about %.0f min left in the whole demo (training %.0f, later stages %.0f; "
+                         "from %.1f crops/s)", left + rest(rate), left, rest(rate), rate)
+                return
+            stop.wait(poll_s)
+
+    threading.Thread(target=watch, name="demo-eta", daemon=True).start()
+    return stop
+
+
+def last_rate(metrics: Path) -> tuple[int, float] | None:
+    """(step, samples/s) of the last training record in ``metrics``, None before the first."""
+    if not metrics.exists():
+        return None
+    for line in reversed(metrics.read_text().splitlines()):
+        try:
+            record = json.loads(line)
+        except json.JSONDecodeError:
+            continue
+        if record.get("samples_per_s"):
+            return int(record["step"]), float(record["samples_per_s"])
+    return None
+
+
+def host_settings() -> dict:
+    """What the host's CPU gives training: its instruction set as torch sees it, oneDNN's limit
+    (``ONEDNN_MAX_CPU_ISA``), the mixed precision LAC-Net's training uses there, torch's version."""
+    import os
+
+    import torch
+
+    from lacnet.train import amp_settings
+    dtype = amp_settings(torch.device("cpu"), True)[0]
+    return {"cpu_isa": torch.backends.cpu.get_cpu_capability(),
+            "onednn_max_cpu_isa": os.environ.get("ONEDNN_MAX_CPU_ISA") or "-",
+            "amp": str(dtype).removeprefix("torch.") if dtype is not None else "off (float32)",
+            "torch": torch.__version__, "threads": torch.get_num_threads()}

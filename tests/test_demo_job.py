@@ -1,0 +1,85 @@
+"""A demo folder holds one job: ``amodal.demo_job`` records it, refuses another job with the
+fields that differ, adds each stage's minutes up over runs, and estimates the time left."""
+import json
+import logging
+from dataclasses import replace
+
+import pytest
+
+from amodal.demo import FULL, QUICK, later_minutes
+from amodal.demo_job import JOB_NAME, StageClock, claim, job_record, last_rate, watch_training
+from amodal.raw_frames import FULL_CHAIN, QUICK_CHAIN
+from manifests.errors import InputError
+
+
+def record(**changes) -> dict:
+    fields = {"seed": 0, "quick": True, "plan": QUICK, "chain_plan": QUICK_CHAIN, "version": "1.0"} | changes
+    return job_record(**fields)
+
+
+def test_the_same_job_resumes_and_any_other_is_refused_naming_what_differs(tmp_path):
+    out = tmp_path / "demo"
+    out.mkdir()
+    claim(out, record())
+    claim(out, record())
+    assert json.loads((out / JOB_NAME).read_text())["seed"] == 0
+    cases = {"seed: 0 -> 2": record(seed=2),
+             "quick: True -> False": record(quick=False, plan=FULL, chain_plan=FULL_CHAIN),
+             "plan.steps: 4 -> 5": record(plan=replace(QUICK, steps=5)),
+             "version: '1.0' -> '1.1'": record(version="1.1")}
+    for differs, other in cases.items():
+        with pytest.raises(InputError, match="holds a different demo job") as err:
+            claim(out, other)
+        assert differs in str(err.value) and str(out) in str(err.value)
+
+
+def test_a_folder_with_other_files_or_a_file_is_refused(tmp_path):
+    (tmp_path / "used").mkdir()
+    (tmp_path / "used" / "notes.txt").write_text("mine")
+    with pytest.raises(InputError, match="no demo record"):
+        claim(tmp_path / "used", record())
+    (tmp_path / "plain").write_text("x")
+    with pytest.raises(InputError, match="not a folder"):
+        claim(tmp_path / "plain", record())
+    assert not (tmp_path / "used" / JOB_NAME).exists()
+
+
+def test_the_job_record_names_the_presets_options():
+    rec = record()
+    assert rec["lacnet_preset"]["name"] == "cpu-small" and "depth_backbone" in rec["lacnet_preset"]
+    assert rec["segmenter_preset"]["name"] == "cpu-small"
+
+
+def test_stage_minutes_add_up_over_runs(tmp_path, monkeypatch):
+    now = [0.0]
+    monkeypatch.setattr("amodal.demo_job.time.monotonic", lambda: now[0])
+    for took in (60.0, 30.0):
+        clock = StageClock(tmp_path)
+        clock.stage("[1/2] first")
+        now[0] += took
+        clock.stage("[2/2] second")
+        now[0] += 6.0
+        clock.done()
+    assert json.loads((tmp_path / "stages.json").read_text()) == {"[1/2]": 1.5, "[2/2]": 0.2}
+
+
+def test_the_estimate_counts_training_left_and_the_later_stages(tmp_path, caplog):
+    metrics = tmp_path / "metrics.jsonl"
+    assert last_rate(metrics) is None
+    metrics.write_text(json.dumps({"step": 100, "samples_per_s": 8.0}) + "\n" +
+                       json.dumps({"step": 100, "val": {"miou_full": 1.0}}) + "\n{broken")
+    assert last_rate(metrics) == (100, 8.0)
+    with caplog.at_level(logging.INFO, logger="amodal.demo_job"):
+        stop = watch_training(metrics, steps=580, batch_size=16, rest=lambda rate: 32.0 / rate, after_s=0.0)
+        for _ in range(100):
+            if "left in the whole demo" in caplog.text:
+                break
+            stop.wait(0.05)
+        stop.set()
+    # (580 - 100) steps x 16 crops / 8 crops/s = 16 min of training, 4 min after it
+    assert "about 20 min left in the whole demo (training 16, later stages 4" in caplog.text
+
+
+def test_later_stages_scale_with_the_training_rate():
+    assert later_minutes(FULL, FULL.reference_rate) == pytest.approx(FULL.later_minutes)
+    assert later_minutes(FULL, FULL.reference_rate / 2) == pytest.approx(2 * FULL.later_minutes)
