@@ -1,1 +1,3 @@
-"""The ``amodal`` command line: a thin layer over datagen, converters, manifests and lacnet."""
+"""The ``amodal`` command line (``amodal.cli``, one module per subcommand in ``amodal.commands``),
+what its processes share (``amodal.runtime``), the one name -> predictor lookup
+(``amodal.predictors``, ``amodal.visible_sources``) and the demo (the package ``amodal.demo``)."""

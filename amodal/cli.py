@@ -10,22 +10,14 @@ import importlib
 import logging
 import os
 import sys
-from importlib.metadata import PackageNotFoundError, version
 
+from amodal.runtime import package_version, set_up_process
 from manifests.errors import ConfigError, InputError
 
 COMMANDS = ["demo", "generate", "convert", "export", "manifest", "show", "train", "segment", "eval", "predict",
             "grasp", "browse"]
 
 log = logging.getLogger("amodal")
-
-
-def package_version() -> str:
-    """The installed distribution's version (``0+unknown`` when run from a bare checkout)."""
-    try:
-        return version("amodal-grasp")
-    except PackageNotFoundError:
-        return "0+unknown"
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -57,14 +49,6 @@ def error_line(exc: InputError, parser: argparse.ArgumentParser, args: argparse.
     """The one-line message of ``exc``, led by the option it is about when there is one."""
     option = option_for(parser, args, exc.field) if isinstance(exc, ConfigError) else None
     return f"amodal: error: {option + ': ' if option else ''}{exc}"
-
-
-def set_up_process(level: int) -> None:
-    """Log to stderr at ``level`` and import pybullet without its banner: what every ``amodal``
-    process does first, the demo's stage processes included."""
-    logging.basicConfig(level=level, format="%(message)s", stream=sys.stderr)
-    from datagen.quiet_pybullet import import_pybullet_quietly
-    import_pybullet_quietly()
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -14,8 +14,8 @@ from manifests.errors import InputError
 RENAMED = {"oracle": GROUND_TRUTH}
 # Grasp points (``amodal grasp``, the demo's replays) come from a checkpoint's masks predicted
 # without the mirror-image average, whatever the checkpoint's setting: it doubles prediction time,
-# cost the demo's raw-frame chain Good grasps and left single-object grasps alike (README, "From
-# raw frames").
+# cost the demo's raw-frame chain Good grasps and left single-object grasps alike (docs/RESULTS.md,
+# "From raw frames").
 GRASP_FLIP_AVERAGE = False
 
 

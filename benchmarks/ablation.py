@@ -28,7 +28,8 @@ from pathlib import Path
 
 import numpy as np
 
-from amodal.demo import FULL, scene_data
+from amodal.demo.plan import FULL
+from amodal.demo.stages import scene_data
 from evaluation import evaluate
 from evaluation.predictor import made_by
 from lacnet.predict import load_predictor

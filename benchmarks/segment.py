@@ -19,7 +19,6 @@ from __future__ import annotations
 
 import argparse
 import json
-import os
 import sys
 import tempfile
 import time
@@ -31,7 +30,7 @@ from torch.utils.data import DataLoader
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests"))
 from lacnet_fixtures import write_synthetic  # noqa: E402
 
-from benchmarks.isa import run_children  # noqa: E402
+from benchmarks.isa import measured, table_head  # noqa: E402
 import manifests  # noqa: E402
 from segment.data import collate  # noqa: E402
 from segment.predict import Segmenter  # noqa: E402
@@ -109,14 +108,10 @@ def main() -> None:
     parser.add_argument("--cpu-resnet50", action="store_true", help="also time resnet50-fpn on the CPU")
     parser.add_argument("--child", action="store_true", help=argparse.SUPPRESS)
     args = parser.parse_args()
-    if args.child:
-        return child(args)
-    print(f"torch {torch.__version__}, {torch.get_num_threads()} threads, {args.images} synthetic 640x480 "
-          f"scenes, load average {os.getloadavg()[0]:.1f} (other jobs on the machine slow every figure)")
-    limits = run_children("benchmarks.segment", [f"--images={args.images}", f"--steps={args.steps}",
-                                                 f"--frames={args.frames}"])
-    print("\n| float32 on the CPU | " + " | ".join(f"oneDNN {name} ({r['isa']})" for name, r in limits.items()) + " |")
-    print("|---|" + "---|" * len(limits))
+    limits = measured("benchmarks.segment", args, child, f"{args.images} synthetic 640x480 scenes")
+    if limits is None:
+        return
+    print("\n" + table_head("float32 on the CPU", limits))
     for row in next(iter(limits.values()))["rows"]:
         print(f"| {row}: training ms per image / inference ms per frame | " + " | ".join(
             f"{r['rows'][row][0]:.0f} / {r['rows'][row][1]:.0f}" for r in limits.values()) + " |")

@@ -20,9 +20,9 @@ from pathlib import Path
 
 import numpy as np
 
-from amodal.demo import replay_jobs
-from amodal.raw_frames import CHAIN, DETECTED_VISIBLE, detected_jobs
-from amodal.report_chain import names_target
+from amodal.demo.replays import replay_jobs
+from amodal.demo.chain import CHAIN, DETECTED_VISIBLE, detected_jobs
+from amodal.demo.report_chain import names_target
 from benchmarks.demo_seeds import report
 from evaluation.compare import paired, sign_test
 from grasp import ReplayConfig

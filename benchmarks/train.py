@@ -19,7 +19,6 @@ from __future__ import annotations
 
 import argparse
 import json
-import os
 import sys
 import tempfile
 import time
@@ -31,7 +30,7 @@ from torch.utils.data import DataLoader
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests"))
 from lacnet_fixtures import write_synthetic  # noqa: E402
 
-from benchmarks.isa import run_children  # noqa: E402
+from benchmarks.isa import measured, table_head  # noqa: E402
 from lacnet.data import ImageGroupedSampler, InstanceCrops  # noqa: E402
 from lacnet.presets import PRESETS  # noqa: E402
 from lacnet.train import Ranks, TrainConfig, Trainer, amp_settings  # noqa: E402
@@ -63,6 +62,7 @@ def step_seconds(manifest: Path, preset: str, batch: int, steps: int, out: Path,
 
 # cpu-small in the shape of the paper's encoders, at the crop size it had with them
 PAPER_SHAPE = {"depth_backbone": "same", "layer4_stride": 1, "size": 128}
+PAPER_SHAPE_ROW = "cpu-small, paper's encoders at 128 px"
 
 
 def child(args: argparse.Namespace) -> None:
@@ -71,7 +71,7 @@ def child(args: argparse.Namespace) -> None:
         manifest = write_synthetic(Path(tmp) / "data", images=args.images, height=480, width=640)
         small = PRESETS["cpu-small"].batch_size
         rows = {"cpu-small": (small, step_seconds(manifest, "cpu-small", small, args.steps, Path(tmp), amp=False)),
-                "cpu-small, paper's encoders": (small, step_seconds(manifest, "cpu-small", small, args.steps,
+                PAPER_SHAPE_ROW: (small, step_seconds(manifest, "cpu-small", small, args.steps,
                                                                     Path(tmp), amp=False, **PAPER_SHAPE)),
                 "paper": (args.paper_batch, step_seconds(manifest, "paper", args.paper_batch, 1, Path(tmp), amp=False))}
         mixed = step_seconds(manifest, "cpu-small", small, args.steps, Path(tmp), amp=True)
@@ -88,18 +88,14 @@ def main() -> None:
     parser.add_argument("--paper-batch", type=int, default=4, help="batch for the paper preset")
     parser.add_argument("--child", action="store_true", help=argparse.SUPPRESS)
     args = parser.parse_args()
-    if args.child:
-        return child(args)
-    print(f"torch {torch.__version__}, {torch.get_num_threads()} threads, {args.images} synthetic 640x480 scenes, "
-          f"load average {os.getloadavg()[0]:.1f} (other jobs on the machine slow every figure)")
-    limits = run_children("benchmarks.train", [f"--images={args.images}", f"--steps={args.steps}",
-                                               f"--paper-batch={args.paper_batch}"])
-    print("\n| float32, ms per crop | " + " | ".join(f"oneDNN {name} ({r['isa']})" for name, r in limits.items()) + " |")
-    print("|---|" + "---|" * len(limits))
+    limits = measured("benchmarks.train", args, child, f"{args.images} synthetic 640x480 scenes")
+    if limits is None:
+        return
+    print("\n" + table_head("float32, ms per crop", limits))
     for row in next(iter(limits.values()))["ms_per_crop"]:
         print(f"| {row} | " + " | ".join(f"{r['ms_per_crop'][row]:.0f}" for r in limits.values()) + " |")
     print("| paper's encoders / cpu-small | " + " | ".join(
-        f"{r['ms_per_crop']['cpu-small, paper' + chr(39) + 's encoders'] / r['ms_per_crop']['cpu-small']:.2f}x"
+        f"{r['ms_per_crop'][PAPER_SHAPE_ROW] / r['ms_per_crop']['cpu-small']:.2f}x"
         for r in limits.values()) + " |")
     free = limits["all"]
     print(f"\ncpu-small with amp ({free['amp']}): {free['amp_ms_per_crop']:.0f} ms per crop, "

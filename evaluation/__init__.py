@@ -1,5 +1,6 @@
-"""Amodal evaluation with numpy only (no torch): the published metrics, mask stacks, the
-baselines and the ground truth as predictors, and the runner and its report.
+"""Amodal evaluation without torch (numpy, scipy, OpenCV): the published metrics, mask stacks,
+the baselines and the ground truth as predictors, visible sources and the matching of
+detections, and the runner and its report.
 
     import evaluation
     report = evaluation.evaluate("data/heldout/manifest.json", my_predictor)

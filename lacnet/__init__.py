@@ -1,1 +1,2 @@
-"""LAC-Net amodal completion: data, model, training, prediction, evaluation and grasping."""
+"""LAC-Net amodal completion (torch): the model, its presets, instance crops and augmentation,
+training, checkpoints and the checkpoint predictor."""

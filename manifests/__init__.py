@@ -1,4 +1,7 @@
-"""The unified amodal RGB-D format: samples, HDF5 shards, manifests, readers and writers.
+"""The unified amodal RGB-D format and the machinery every dataset job shares: samples, HDF5
+shards, manifests, readers and writers, validation and merging, sharded resumable jobs
+(``manifests.jobs``, ``manifests.worker_pool``), atomic writes, progress display, drawing, and
+the input errors every command reports.
 
     import manifests
     ds = manifests.load("out/manifest.json", split="train")

@@ -1,8 +1,7 @@
 """This process's memory as the kernel counts it (Linux ``/proc/self/status``), in MB.
 
-For the soak benchmark and the memory regression test: Python's own accounting (tracemalloc)
-misses what C extensions allocate, and a process's resident set is what runs a machine out of
-memory.
+For the memory regression tests: Python's own accounting (tracemalloc) misses what C extensions
+allocate, and a process's resident set is what runs a machine out of memory.
 """
 from __future__ import annotations
 
@@ -30,8 +29,3 @@ def resident_mb(settle: bool = True) -> float:
         if trim is not None:
             trim(0)
     return _field_mb("VmRSS")
-
-
-def peak_mb() -> float:
-    """The largest resident set size this process has had (``VmHWM``)."""
-    return _field_mb("VmHWM")

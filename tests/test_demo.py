@@ -8,7 +8,7 @@ import pytest
 import torch
 
 from amodal.cli import main
-from amodal.raw_frames import detections_file
+from amodal.demo.chain import detections_file
 from benchmarks import text_targets
 from benchmarks.demo_seeds import read_run, table, verdicts
 
@@ -26,7 +26,7 @@ def test_quick_demo_writes_the_report(quick_demo):
     for heading in ("## Settings", "## Held-out evaluation", "## Grasp replay", "## The paper's claims at this scale"):
         assert heading in report
     assert "| setting | value |\n|---|---|\n| training scenes | 3 |\n" in report
-    assert "| objects per scene | 2 to 3 |" in report and "DemoPlan(" not in report and "later minutes" not in report
+    assert "| objects per scene | 2 to 3 |" in report and "DemoPlan(" not in report
     stages = json.loads((out / "stages.json").read_text())
     assert list(stages) == [f"[{i}/6]" for i in range(1, 7)]
     assert "| seed | 0 |" in report and "| cpu isa | " in report and "| amp | " in report

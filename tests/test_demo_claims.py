@@ -2,8 +2,8 @@
 a paired bootstrap interval (mIoU) or a sign test (grasps)."""
 import numpy as np
 
-from amodal.report import claims
-from amodal.report_chain import chain_claims, target_choices
+from amodal.demo.report import claims
+from amodal.demo.report_chain import chain_claims, target_choices
 
 
 def report(full: np.ndarray, occ: np.ndarray) -> dict:

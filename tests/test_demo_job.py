@@ -1,4 +1,4 @@
-"""A demo folder holds one job: ``amodal.demo_job`` records it, refuses another job with the
+"""A demo folder holds one job: ``amodal.demo.job`` records it, refuses another job with the
 fields that differ, adds each stage's minutes up over runs, and estimates the time left."""
 import json
 import logging
@@ -6,9 +6,8 @@ from dataclasses import replace
 
 import pytest
 
-from amodal.demo import FULL, QUICK, later_minutes
-from amodal.demo_job import JOB_NAME, StageClock, claim, job_record, last_rate, watch_training
-from amodal.raw_frames import FULL_CHAIN, QUICK_CHAIN
+from amodal.demo.job import JOB_NAME, StageClock, claim, job_record, last_rate, watch_training
+from amodal.demo.plan import FULL, FULL_CHAIN, FULL_ESTIMATE, QUICK, QUICK_CHAIN
 from manifests.errors import InputError
 
 
@@ -52,7 +51,7 @@ def test_the_job_record_names_the_presets_options():
 
 def test_stage_minutes_add_up_over_runs(tmp_path, monkeypatch):
     now = [0.0]
-    monkeypatch.setattr("amodal.demo_job.time.monotonic", lambda: now[0])
+    monkeypatch.setattr("amodal.demo.job.time.monotonic", lambda: now[0])
     for took in (60.0, 30.0):
         clock = StageClock(tmp_path)
         clock.stage("[1/2] first")
@@ -69,7 +68,7 @@ def test_the_estimate_counts_training_left_and_the_later_stages(tmp_path, caplog
     metrics.write_text(json.dumps({"step": 100, "samples_per_s": 8.0}) + "\n" +
                        json.dumps({"step": 100, "val": {"miou_full": 1.0}}) + "\n{broken")
     assert last_rate(metrics) == (100, 8.0)
-    with caplog.at_level(logging.INFO, logger="amodal.demo_job"):
+    with caplog.at_level(logging.INFO, logger="amodal.demo.job"):
         stop = watch_training(metrics, steps=580, batch_size=16, rest=lambda rate: 32.0 / rate, after_s=0.0)
         for _ in range(100):
             if "left in the whole demo" in caplog.text:
@@ -81,5 +80,6 @@ def test_the_estimate_counts_training_left_and_the_later_stages(tmp_path, caplog
 
 
 def test_later_stages_scale_with_the_training_rate():
-    assert later_minutes(FULL, FULL.reference_rate) == pytest.approx(FULL.later_minutes)
-    assert later_minutes(FULL, FULL.reference_rate / 2) == pytest.approx(2 * FULL.later_minutes)
+    rate, minutes = FULL_ESTIMATE.reference_rate, FULL_ESTIMATE.later_minutes
+    assert FULL_ESTIMATE.later(rate) == pytest.approx(minutes)
+    assert FULL_ESTIMATE.later(rate / 2) == pytest.approx(2 * minutes)

@@ -2,7 +2,7 @@
 same manifest (its sha256), a report fed detections on the same detections file."""
 import json
 
-from amodal.demo import cached, made_from
+from evaluation.reuse import cached, made_from
 from eval_fixtures import random_sample, write_manifest
 from evaluation import BASELINES, Detections, DetectionsFile, evaluate, write_detections
 from evaluation.detections import ground_truth

@@ -1,5 +1,5 @@
-"""What imports what: evaluation runs with numpy alone (torch made unimportable), and the command
-line and the numpy-only grasp modules start without torch, PyBullet or Blender."""
+"""What imports what: evaluation runs without torch (made unimportable), PyBullet or Blender, and the
+command line and the numpy-only grasp modules start without torch, PyBullet or Blender."""
 import subprocess
 import sys
 import textwrap
@@ -16,7 +16,8 @@ def test_evaluation_imports_and_runs_without_torch(tmp_path):
         sys.modules["torch"] = None          # any 'import torch' now raises ImportError
         import evaluation
         report = evaluation.evaluate({str(manifest)!r}, evaluation.BASELINES["convex-hull"])
-        assert "torch" not in [m.split(".")[0] for m in sys.modules if sys.modules[m] is not None]
+        heavy = sorted(set(["pybullet", "bpy", "torchvision"]) & set(sys.modules))
+        assert not heavy, "evaluation imported " + ", ".join(heavy)
         print(report["instance"]["miou_full"])
     """)
     done = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True)

@@ -170,7 +170,8 @@ def test_flip_average_averages_a_crop_with_its_mirror_image():
 
 
 def test_reports_record_the_prediction_options_and_grasps_predict_without_the_average(tmp_path):
-    from amodal.demo import GraspJob, cached, current, made_from
+    from amodal.demo.replays import GraspJob
+    from evaluation.reuse import cached, current, made_from
     from evaluation import BASELINES, evaluate
     manifest = write_synthetic(tmp_path / "data", images=2, val_images=0)
     assert main(["train", "--manifest", str(manifest), "--preset", "cpu-small", "--size", "32", "--batch-size", "2",

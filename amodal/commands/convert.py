@@ -109,7 +109,7 @@ def plan(args: argparse.Namespace) -> tuple[str, Callable, object, list[dict], d
 
 
 def run(args: argparse.Namespace) -> int:
-    from amodal.cli import package_version
+    from amodal.runtime import package_version
     from converters import make_job
     from manifests import jobs
     from manifests.manifest import read_manifest

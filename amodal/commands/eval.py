@@ -16,7 +16,7 @@ from __future__ import annotations
 
 import argparse
 
-from amodal.cli import package_version
+from amodal.runtime import package_version
 from amodal.visible_sources import SPEC_HELP
 from evaluation.baselines import BASELINES, GROUND_TRUTH
 from lacnet.crop_box import CROP_BOXES

@@ -100,7 +100,7 @@ def register(sub: argparse._SubParsersAction) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from amodal.cli import package_version
+    from amodal.runtime import package_version
     from datagen.pipeline import GenerateConfig, run as generate
     from manifests.errors import InputError
     from manifests.manifest import read_manifest

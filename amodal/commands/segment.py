@@ -3,6 +3,7 @@ from __future__ import annotations
 
 import argparse
 
+from lacnet.presets import BACKBONE_NAMES
 from segment.presets import PRESETS
 
 
@@ -46,6 +47,9 @@ def add_train(commands: argparse._SubParsersAction) -> None:
                         help="model size and schedule: cpu-small (narrow ResNet-10-FPN sized to train in "
                              "minutes on two CPU cores at 144x192) or resnet50-fpn (torchvision's "
                              "ResNet-50-FPN layout at 800 px, for GPUs) (default: cpu-small)")
+    parser.add_argument("--backbone", default=None, choices=BACKBONE_NAMES,
+                        help="the backbone's torchvision ResNet (resnet10: one block per stage) "
+                             "(default: the preset's, cpu-small resnet10)")
     parser.add_argument("--input", default="rgbd", choices=["rgbd", "rgb"],
                         help="rgbd: colour plus depth as a fourth channel, as UOAIS-Net; rgb: colour "
                              "only (default: rgbd)")
@@ -113,7 +117,7 @@ def run_train(args: argparse.Namespace) -> int:
     from segment.train import TrainConfig, train
     min_size, max_size = args.size or (None, None)
     config = TrainConfig.from_preset(
-        args.preset, manifest=args.manifest, out=args.out, split=args.split, input=args.input,
+        args.preset, manifest=args.manifest, out=args.out, split=args.split, input=args.input, backbone=args.backbone,
         steps=args.steps, batch_size=args.batch_size, min_size=min_size, max_size=max_size, lr=args.lr,
         warmup_steps=args.warmup_steps, checkpoint_every=args.checkpoint_every, log_every=args.log_every,
         val_manifest=args.val_manifest, val_split=args.val_split, val_every=args.val_every,

@@ -3,8 +3,8 @@ scores with ground-truth vs detected visible masks (the paper's Table III compar
 text-target grasp table, how often the detections named the target, and its paired test."""
 from __future__ import annotations
 
-from amodal.raw_frames import CHAIN, DETECTED_VISIBLE, TRUTH
-from amodal.report import EVAL_NAMES, _pct
+from amodal.demo.chain import CHAIN, DETECTED_VISIBLE, TRUTH
+from amodal.demo.report_tables import EVAL_NAMES, pct
 from evaluation.compare import paired, sign_test
 
 TARGET_NAMES = {CHAIN: "segmenter -> LAC-Net amodal centre", DETECTED_VISIBLE: "segmenter -> visible centre",
@@ -17,8 +17,8 @@ def visible_quality(report: dict) -> str:
     v, d = report["scene"]["visible"], report["detections"]
     return ("| overlap P | overlap R | overlap F | boundary F | F@.75 | detections | matched | missed | false |\n"
             "|---|---|---|---|---|---|---|---|---|\n"
-            f"| {_pct(v['overlap_p'])} | {_pct(v['overlap_r'])} | {_pct(v['overlap_f'])} | {_pct(v['boundary_f'])} | "
-            f"{_pct(v['f75'])} | {d['detected']} | {d['matched']} | {d['missed']} | {d['false']} |\n")
+            f"| {pct(v['overlap_p'])} | {pct(v['overlap_r'])} | {pct(v['overlap_f'])} | {pct(v['boundary_f'])} | "
+            f"{pct(v['f75'])} | {d['detected']} | {d['matched']} | {d['missed']} | {d['false']} |\n")
 
 
 def table_iii(gt_evals: dict[str, dict], detected: dict[str, dict]) -> str:
@@ -28,8 +28,8 @@ def table_iii(gt_evals: dict[str, dict], detected: dict[str, dict]) -> str:
     for name in detected:
         for label, r in (("ground truth", gt_evals[name]), ("segmenter", detected[name])):
             inst, amodal = r["instance"], r["scene"]["amodal"]
-            lines.append(f"| {EVAL_NAMES.get(name, name)} | {label} | {_pct(inst['miou_full'])} | "
-                         f"{_pct(inst['miou_occ'])} | {_pct(amodal['overlap_f'])} | {_pct(amodal['f75'])} |")
+            lines.append(f"| {EVAL_NAMES.get(name, name)} | {label} | {pct(inst['miou_full'])} | "
+                         f"{pct(inst['miou_occ'])} | {pct(amodal['overlap_f'])} | {pct(amodal['f75'])} |")
     return "\n".join(lines) + "\n"
 
 
@@ -66,7 +66,7 @@ def chain_claims(gt_evals: dict[str, dict], detected: dict[str, dict], targets: 
         gt, found = gt_evals["lacnet"]["instance"][key], detected["lacnet"]["instance"][key]
         holds = gt is not None and found is not None and gt > found
         out.append(f"- Ground-truth visible masks give LAC-Net a higher {label} than detected ones (Table III's "
-                   f"trend): **{'holds' if holds else 'does not hold'}** ({_pct(gt)} vs {_pct(found)})")
+                   f"trend): **{'holds' if holds else 'does not hold'}** ({pct(gt)} vs {pct(found)})")
     chain, base = targets[CHAIN], targets[DETECTED_VISIBLE]
     x, y = paired(chain["trials"], base["trials"], "outcome")
     wins, losses, p = sign_test(x == "Good", y == "Good")

@@ -6,55 +6,13 @@ Figures are drawn with matplotlib's Agg backend (no display) into ``figures/``.
 from __future__ import annotations
 
 import json
-from dataclasses import fields
 from pathlib import Path
 
 import numpy as np
 
+from amodal.demo.report_tables import EVAL_NAMES, GRASP_NAMES, pct, plan_table, run_table
 from evaluation.compare import bootstrap_difference, paired, sign_test
 from manifests import atomic
-
-GRASP_NAMES = {"visible": "visible-mask centre", "convex-hull": "convex-hull centre",
-               "lacnet": "LAC-Net amodal centre",
-               "gt-amodal": "ground-truth amodal centre"}
-EVAL_NAMES = {"visible": "visible (baseline)", "convex-hull": "convex hull (baseline)",
-              "lacnet": "LAC-Net (cpu-small)"}
-
-
-PLAN_LABELS = {"train_scenes": "training scenes", "heldout_scenes": "held-out scenes", "views": "views per scene",
-               "width": "image width (px)", "height": "image height (px)", "objects": "objects per scene",
-               "foam_depth": "mean foam depth (m)", "steps": "training steps", "size": "crop size (px)",
-               "grasp_scenes": "grasp scenes (one object each)", "val_images": "validation images"}
-
-
-ESTIMATE_FIELDS = ("later_minutes", "reference_rate")  # the demo's time estimate, not a setting
-
-
-def plan_table(plan) -> str:
-    """The demo's settings (a dataclass, ``amodal.demo.DemoPlan``) as a two-column table."""
-    lines = ["| setting | value |", "|---|---|"]
-    for f in fields(plan):
-        if f.name in ESTIMATE_FIELDS:
-            continue
-        value = getattr(plan, f.name)
-        text = " to ".join(map(str, value)) if isinstance(value, tuple) else str(value)
-        lines.append(f"| {PLAN_LABELS.get(f.name, f.name.replace('_', ' '))} | {text} |")
-    return "\n".join(lines) + "\n"
-
-
-def run_table(seed: int, host: dict, minutes: dict[str, float]) -> str:
-    """The run's seed, host (``amodal.demo_job.host_settings``) and minutes per stage, as a
-    two-column table."""
-    lines = ["| run | value |", "|---|---|", f"| seed | {seed} |",
-             *(f"| {key.replace('_', ' ')} | {value} |" for key, value in host.items()),
-             *(f"| minutes, stage {stage.strip('[]')} | {value:.1f} |" for stage, value in minutes.items()),
-             f"| minutes, all stages | {sum(minutes.values()):.1f} |"]
-    return "\n".join(lines) + "\n"
-
-
-def _pct(value: float | None) -> str:
-    return "-" if value is None else f"{value:.1f}"
-
 
 def eval_table(evals: dict[str, dict]) -> str:
     """One row per method: both protocols' headline numbers (percent)."""
@@ -62,9 +20,9 @@ def eval_table(evals: dict[str, dict]) -> str:
              "invisible overlap F |", "|---|---|---|---|---|---|---|"]
     for name, r in evals.items():
         inst, amodal, invisible = r["instance"], r["scene"]["amodal"], r["scene"]["invisible"]
-        lines.append(f"| {EVAL_NAMES.get(name, name)} | {_pct(inst['miou_full'])} | {_pct(inst['miou_occ'])} | "
-                     f"{_pct(amodal['overlap_f'])} | {_pct(amodal['boundary_f'])} | {_pct(amodal['f75'])} | "
-                     f"{_pct(invisible['overlap_f'])} |")
+        lines.append(f"| {EVAL_NAMES.get(name, name)} | {pct(inst['miou_full'])} | {pct(inst['miou_occ'])} | "
+                     f"{pct(amodal['overlap_f'])} | {pct(amodal['boundary_f'])} | {pct(amodal['f75'])} | "
+                     f"{pct(invisible['overlap_f'])} |")
     return "\n".join(lines) + "\n"
 
 
@@ -76,7 +34,7 @@ def pool_table(evals: dict[str, dict]) -> str:
     lines = ["| method | seen: instances | seen: mIoU full | seen: mIoU occ | unseen: instances | "
              "unseen: mIoU full | unseen: mIoU occ |", "|---|---|---|---|---|---|---|"]
     for name, r in evals.items():
-        cells = [f"{p['instances']} | {_pct(p['miou_full'])} | {_pct(p['miou_occ'])}"
+        cells = [f"{p['instances']} | {pct(p['miou_full'])} | {pct(p['miou_occ'])}"
                  for p in (r["by_pool"]["seen"], r["by_pool"]["unseen"])]
         lines.append(f"| {EVAL_NAMES.get(name, name)} | " + " | ".join(cells) + " |")
     return "\n".join(lines) + "\n"
@@ -120,7 +78,7 @@ def claims(evals: dict[str, dict], grasps: dict[str, dict]) -> list[str]:
                           f"over {len(x)} instances")
         out.append(f"- LAC-Net beats the strongest baseline on {label} ({EVAL_NAMES.get(best, best)}): "
                    f"**{_verdict(ahead, interval is None or interval[0] > 0, 'the interval reaches 0')}** "
-                   f"({_pct(a)} vs {_pct(b)}{detail})")
+                   f"({pct(a)} vs {pct(b)}{detail})")
     good = {k: r["table"]["total"]["Good"] for k, r in grasps.items()}
     for base in (name for name in grasps if name not in ("lacnet", "gt-amodal")):
         x, y = paired(grasps["lacnet"]["trials"], grasps[base]["trials"], "outcome")
@@ -213,9 +171,9 @@ def write_report(out: Path, *, plan, quick: bool, seed: int, minutes: dict[str, 
     (the index of the held-out scenes' site) and the raw-frame ``chain``'s section
     (:func:`amodal.raw_frames.run_chain`) when given; returns the markdown report's path. The
     Settings section shows the ``plan``, the ``seed``, this host and the ``minutes`` of each stage."""
-    from amodal.demo_job import host_settings
-    from amodal.report_chain import chain_section
-    from amodal.report_html import write_html
+    from amodal.demo.job import host_settings
+    from amodal.demo.report_chain import chain_section
+    from amodal.demo.report_html import write_html
     from evaluation import render_markdown as eval_markdown
     from grasp.runner import render_markdown as grasp_markdown
     figures = out / "figures"

@@ -8,21 +8,24 @@ Output tree under the demo's ``out``::
     eval/detected-<method>.json   evaluation reports fed the detected visible masks
     grasp/target-<source>.json    text-target replays (``--target each``) on the held-out scenes
 
-Every report is reused when present and made by the same predictor, as the other stages' are.
+Every report is reused while it records the same predictor and inputs, as the other stages' are.
 """
 from __future__ import annotations
 
 import functools
-import logging
-from dataclasses import dataclass
+import json
 from pathlib import Path
 from typing import TYPE_CHECKING
 
-if TYPE_CHECKING:
-    from amodal.demo import GraspJob
-    from grasp import ReplayConfig
+from amodal.demo.plan import ChainPlan
+from amodal.demo.replays import GraspJob, replay_jobs
+from amodal.runtime import in_stage_process
+from evaluation.reuse import cached, made_from
+from manifests import atomic
+from manifests.shard import sha256_file
 
-log = logging.getLogger(__name__)
+if TYPE_CHECKING:
+    from grasp import ReplayConfig
 
 # text-target grasp sources: (masks, visible source) with the detections or the ground truth
 CHAIN = "chain"            # segmenter -> LAC-Net -> amodal centre
@@ -30,28 +33,9 @@ DETECTED_VISIBLE = "detected-visible"  # segmenter -> visible centre
 TRUTH = "truth"            # ground-truth visible masks -> ground-truth amodal centre
 
 
-@dataclass(frozen=True)
-class ChainPlan:
-    """Sizes of the raw-frame stage: segmenter steps and batch (None: the ``cpu-small`` preset's,
-    sized for the demo's scenes), and text-target trials per grasp source."""
-
-    segment_steps: int | None
-    segment_batch: int | None
-    target_trials: int
-
-
-# The segmenter's training is most of the stage; its steps are what its F@.75 rests on (it is
-# under-trained from random initialisation). A target the detections do not name costs no
-# simulation, so 60 targets cost little more than 30 and give the chain more found targets to be
-# compared on.
-FULL_CHAIN = ChainPlan(segment_steps=None, segment_batch=None, target_trials=60)
-QUICK_CHAIN = ChainPlan(segment_steps=2, segment_batch=2, target_trials=2)
-
-
 def train_segmenter(out: Path, manifest: Path, plan: ChainPlan, *, seed: int) -> Path:
     """Train the ``cpu-small`` segmenter on ``manifest`` in a process of its own (resumes a killed
     run); returns its checkpoint."""
-    from amodal.demo import in_stage_process
     from lacnet.train import logged_steps
     from segment.train import TrainConfig, train
     checkpoint = out / "checkpoint.pt"
@@ -66,10 +50,6 @@ def train_segmenter(out: Path, manifest: Path, plan: ChainPlan, *, seed: int) ->
 def detections_file(segmenter: Path, heldout: Path) -> Path:
     """The segmenter's detections on the held-out scenes, recomputed unless the record beside
     them (``heldout-detections.json``) names this segmenter checkpoint's and manifest's sha256."""
-    import json
-
-    from manifests import atomic
-    from manifests.shard import sha256_file
     from segment.predict import predict_manifest
     path, record_path = segmenter.parent / "heldout-detections.npz", segmenter.parent / "heldout-detections.json"
     made_from = {"segmenter_sha256": sha256_file(segmenter), "manifest_sha256": sha256_file(heldout)}
@@ -81,10 +61,9 @@ def detections_file(segmenter: Path, heldout: Path) -> Path:
 
 
 def detected_jobs(config: ReplayConfig, *, lacnet: Path, segmenter: Path, found: Path) -> dict[str, GraspJob]:
-    """``{CHAIN: job, DETECTED_VISIBLE: job}``: the grasp replays (``amodal.demo.GraspJob``, replay
+    """``{CHAIN: job, DETECTED_VISIBLE: job}``: the grasp replays (:class:`GraspJob`, replay
     settings ``config``) of LAC-Net and of the visible centre fed the segmenter's detections file
     ``found``."""
-    from amodal.demo import GraspJob
     named = f"segmenter:{segmenter}"
     return {CHAIN: GraspJob(str(lacnet), config, str(found), named),
             DETECTED_VISIBLE: GraspJob("visible", config, str(found), named)}
@@ -93,7 +72,6 @@ def detected_jobs(config: ReplayConfig, *, lacnet: Path, segmenter: Path, found:
 def run_chain(out: Path, *, heldout: Path, lacnet: Path, segmenter: Path, plan: ChainPlan) -> dict:
     """Evaluation with detected visible masks and text-target grasps; ``{"detected": {method:
     report}, "targets": {source: replay report}}``."""
-    from amodal.demo import GraspJob, cached, made_from, replay_jobs
     from amodal.predictors import resolve
     from evaluation import GROUND_TRUTH, DetectionsFile, evaluate
     from grasp import ReplayConfig

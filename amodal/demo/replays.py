@@ -1,0 +1,63 @@
+"""Grasp replays of a demo stage: one job per masks source, run in processes of their own, each
+report reused while it records the same predictor and inputs (``evaluation.reuse``)."""
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+from typing import TYPE_CHECKING
+
+from amodal.demo.stages import stage_workers
+from amodal.runtime import same_set_up
+from evaluation.detections import VISIBLE_GT
+from evaluation.reuse import current, made_from
+from manifests import atomic
+
+if TYPE_CHECKING:
+    from evaluation import Predictor
+    from grasp import ReplayConfig
+
+
+@dataclass(frozen=True)
+class GraspJob:
+    """One grasp replay of a stage: the masks source ``masks`` (a name or checkpoint that
+    ``amodal.predictors.resolve`` knows, with the grasp commands' ``GRASP_FLIP_AVERAGE``) fed the
+    visible source ``visible`` (a ``--visible`` spec; reported as ``visible_name``), with the
+    replay settings ``config`` (None: defaults)."""
+
+    masks: str
+    config: ReplayConfig | None = None
+    visible: str = "gt"
+    visible_name: str | None = None
+
+    def predictor(self) -> Predictor:
+        """The predictor of ``masks`` as the grasp commands resolve it."""
+        from amodal.predictors import GRASP_FLIP_AVERAGE, resolve
+        return resolve(self.masks, flip_average=GRASP_FLIP_AVERAGE)
+
+    def inputs(self, manifest: Path) -> dict:
+        """What the job's report records of its inputs on ``manifest`` (:func:`made_from`)."""
+        return made_from(manifest, None if self.visible == VISIBLE_GT else self.visible)
+
+
+def run_grasp_job(manifest: str, job: GraspJob) -> dict:
+    """The grasp replay report of ``job`` on ``manifest``'s scenes."""
+    from amodal.visible_sources import resolve_visible
+    from grasp import replay
+    return replay(manifest, job.predictor(), job.config, name=job.masks, visible=resolve_visible(job.visible),
+                  visible_name=job.visible_name)
+
+
+def replay_jobs(out: Path, manifest: Path, jobs: dict[str, GraspJob]) -> dict[str, dict]:
+    """``{name: replay report}`` of each job on ``manifest``, the missing ones run
+    :func:`stage_workers` at a time in processes of their own, each written to ``out/<name>.json``
+    as it finishes."""
+    from manifests.worker_pool import run_unordered
+    paths = {name: out / f"{name}.json" for name in jobs}
+    reports = {name: current(paths[name], job.predictor(), job.inputs(manifest)) for name, job in jobs.items()}
+    missing = [name for name, report in reports.items() if report is None]
+    calls = [(str(manifest), jobs[name]) for name in missing]
+    for i, report in run_unordered(run_grasp_job, calls, workers=stage_workers(), calls_per_worker=1,
+                                   initializer=same_set_up()):
+        atomic.write_json(paths[missing[i]], report)
+        reports[missing[i]] = report
+    return reports

@@ -1,0 +1,42 @@
+"""The demo report's table pieces that its sections share: the names of the methods and grasp
+sources, percentages, and the Settings tables."""
+from __future__ import annotations
+
+from dataclasses import fields
+
+GRASP_NAMES = {"visible": "visible-mask centre", "convex-hull": "convex-hull centre",
+               "lacnet": "LAC-Net amodal centre",
+               "gt-amodal": "ground-truth amodal centre"}
+EVAL_NAMES = {"visible": "visible (baseline)", "convex-hull": "convex hull (baseline)",
+              "lacnet": "LAC-Net (cpu-small)"}
+
+
+PLAN_LABELS = {"train_scenes": "training scenes", "heldout_scenes": "held-out scenes", "views": "views per scene",
+               "width": "image width (px)", "height": "image height (px)", "objects": "objects per scene",
+               "foam_depth": "mean foam depth (m)", "steps": "training steps", "size": "crop size (px)",
+               "grasp_scenes": "grasp scenes (one object each)", "val_images": "validation images"}
+
+
+def plan_table(plan) -> str:
+    """The demo's settings (a dataclass, ``amodal.demo.plan.DemoPlan``) as a two-column table."""
+    lines = ["| setting | value |", "|---|---|"]
+    for f in fields(plan):
+        value = getattr(plan, f.name)
+        text = " to ".join(map(str, value)) if isinstance(value, tuple) else str(value)
+        lines.append(f"| {PLAN_LABELS.get(f.name, f.name.replace('_', ' '))} | {text} |")
+    return "\n".join(lines) + "\n"
+
+
+def run_table(seed: int, host: dict, minutes: dict[str, float]) -> str:
+    """The run's seed, host (``amodal.demo.job.host_settings``) and minutes per stage, as a
+    two-column table."""
+    lines = ["| run | value |", "|---|---|", f"| seed | {seed} |",
+             *(f"| {key.replace('_', ' ')} | {value} |" for key, value in host.items()),
+             *(f"| minutes, stage {stage.strip('[]')} | {value:.1f} |" for stage, value in minutes.items()),
+             f"| minutes, all stages | {sum(minutes.values()):.1f} |"]
+    return "\n".join(lines) + "\n"
+
+
+def pct(value: float | None) -> str:
+    """A percentage as the report's tables print it (one decimal; '-' when there is none)."""
+    return "-" if value is None else f"{value:.1f}"

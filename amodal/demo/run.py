@@ -1,0 +1,55 @@
+"""``amodal demo``'s every stage, in order, into one demo folder (``amodal.demo``)."""
+from __future__ import annotations
+
+from pathlib import Path
+
+from amodal.demo.chain import run_chain, train_segmenter
+from amodal.demo.job import StageClock, claim, job_record
+from amodal.demo.plan import FULL, FULL_CHAIN, QUICK, QUICK_CHAIN
+from amodal.demo.replays import GraspJob, replay_jobs
+from amodal.demo.report import write_report
+from amodal.demo.stages import evaluate_lacnet, generate, scene_data, train
+from amodal.runtime import package_version
+from evaluation.reuse import cached, made_from
+
+
+def run_demo(out: str | Path, *, quick: bool = False, seed: int = 0) -> Path:
+    """Run every stage into ``out``; returns the path of ``report.md``."""
+    from amodal.predictors import resolve
+    from browse import SiteConfig, build_site
+    from evaluation import GROUND_TRUTH, evaluate
+    out = Path(out)
+    plan = QUICK if quick else FULL
+    chain_plan = QUICK_CHAIN if quick else FULL_CHAIN
+    out.mkdir(parents=True, exist_ok=True)
+    claim(out, job_record(seed=seed, quick=quick, plan=plan, chain_plan=chain_plan, version=package_version()))
+    clock = StageClock(out)
+    clock.stage("[1/6] generating foam scenes (%d train, %d held-out, %d single-object)",
+                plan.train_scenes, plan.heldout_scenes, plan.grasp_scenes)
+    train_m, heldout_m = scene_data(out / "data", plan, seed=seed)
+    grasp_m = generate(out / "data/grasp", plan, seed=seed + 2, scenes=plan.grasp_scenes, single=True,
+                       instances="mixed")
+    clock.stage("[2/6] training LAC-Net (cpu-small, %d steps at %dx%d)", plan.steps, plan.size, plan.size)
+    checkpoint = train(out / "run", train_m, heldout_m, plan, seed=seed)
+    clock.stage("[3/6] evaluating on the held-out scenes")
+    methods = {"visible": "visible", "convex-hull": "convex-hull"}
+    inputs = made_from(heldout_m)
+    evals = {name: cached(out / f"eval/{name}.json", resolve(method), inputs,
+                          lambda p, m=method: evaluate(heldout_m, p, name=m))
+             for name, method in methods.items()}
+    evals["lacnet"] = cached(out / "eval/lacnet.json", resolve(str(checkpoint)), inputs,
+                             lambda p: evaluate_lacnet(heldout_m, p, checkpoint, out / "eval/lacnet-predictions"))
+    clock.stage("[4/6] replaying grasps on single-object foam scenes")
+    sources = {"visible": "visible", "convex-hull": "convex-hull", "lacnet": str(checkpoint),
+               GROUND_TRUTH: GROUND_TRUTH}
+    grasps = replay_jobs(out / "grasp", grasp_m, {name: GraspJob(masks) for name, masks in sources.items()})
+    clock.stage("[5/6] raw frames: training the segmenter, detected visible masks, text-target grasps")
+    segmenter = train_segmenter(out / "segment", train_m, chain_plan, seed=seed)
+    chain = run_chain(out, heldout=heldout_m, lacnet=checkpoint, segmenter=segmenter, plan=chain_plan)
+    clock.stage("[6/6] writing the report and the browser of the held-out scenes")
+    lacnet_report = out / "eval/lacnet.json" if "per_instance" in evals["lacnet"] else None
+    site = build_site(SiteConfig(heldout_m, out / "browse", eval_report=lacnet_report,
+                                 title="held-out scenes: LAC-Net (cpu-small)"))
+    clock.done()
+    return write_report(out, plan=plan, quick=quick, seed=seed, minutes=clock.minutes, heldout=heldout_m,
+                        checkpoint=checkpoint, evals=evals, grasps=grasps, chain=chain, browser=site.index)
