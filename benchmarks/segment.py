@@ -1,16 +1,16 @@
 """Segmenter cost: training ms per image and inference ms per 640x480 frame, per preset.
 
-    python -m benchmarks.segment [--images 8] [--steps 3] [--frames 4] [--cpu-resnet50]
+    python -m benchmarks.segment [--images 8] [--steps 10] [--frames 4] [--cpu-resnet50]
 
 On synthetic 640x480 scenes (tests/lacnet_fixtures.py) it prints, for each preset practical on
 the device, (1) the cost of ``segment.train.Trainer`` steps (forward, backward, AdamW; float32)
-per training image, timed after one warm-up step with the batches already loaded, at the
+per training image, timed after two warm-up steps with the batches already loaded, at the
 preset's batch size (resnet50-fpn on the CPU: ``--resnet50-batch``), and (2) inference ms per
 frame of ``segment.predict.Segmenter`` (the model resizes each frame to the preset's
 ``min_size`` / ``max_size`` and pastes masks back at 640x480). On the CPU, ``cpu-small`` runs
 with oneDNN free and limited to AVX2 (``benchmarks.isa``: what an AVX2-only CPU runs), beside
-``cpu-small`` in its wider shape (a ResNet-18 backbone at 192x256: the shape it had before its
-ResNet-10 at 144x192), with the ratio of the two; resnet50-fpn only with ``--cpu-resnet50``
+``cpu-small`` in a narrower shape (a ResNet-10 backbone at 144x192, which costs F@.75:
+docs/RESULTS.md), with the ratio of the two; resnet50-fpn only with ``--cpu-resnet50``
 (minutes per step); on CUDA, when available, both presets run. Beside other jobs on a 2-core
 machine, compare with ``OMP_NUM_THREADS=1``: two OpenMP threads on busy cores are several times
 slower than one.
@@ -45,11 +45,12 @@ def train_rate(manifest: Path, preset: str, batch: int, steps: int, out: Path, d
                                      batch_size=batch, num_workers=0, device=device, **overrides)
     trainer = Trainer(config, resume=False)
     loaded = list(DataLoader(trainer.data, batch_sampler=trainer.batches, collate_fn=collate))
-    trainer.train_step(*loaded[0])
+    for i in range(WARM_UP):
+        trainer.train_step(*loaded[i % len(loaded)])
     sync(device)
     start = time.perf_counter()
     for i in range(steps):
-        trainer.train_step(*loaded[(i + 1) % len(loaded)])
+        trainer.train_step(*loaded[(i + WARM_UP) % len(loaded)])
     sync(device)
     return steps * batch / (time.perf_counter() - start), trainer
 
@@ -78,8 +79,10 @@ def sync(device: str) -> None:
         torch.cuda.synchronize()
 
 
-# cpu-small in the wider shape it had before (module docstring)
-WIDER_SHAPE = {"backbone": "resnet18", "min_size": 192, "max_size": 256}
+WARM_UP = 2  # untimed steps first: oneDNN makes its kernels for each new shape on first use
+
+# cpu-small in a narrower shape (module docstring)
+NARROW_SHAPE = {"backbone": "resnet10", "min_size": 144, "max_size": 192}
 
 
 def costs(manifest: Path, name: str, batch: int, args: argparse.Namespace, out: Path, device: str,
@@ -90,19 +93,20 @@ def costs(manifest: Path, name: str, batch: int, args: argparse.Namespace, out: 
 
 
 def child(args: argparse.Namespace) -> None:
-    """``cpu-small`` and its wider shape on the CPU in this process, printed as one JSON line."""
+    """``cpu-small`` and its narrower shape on the CPU in this process, printed as one JSON line."""
     with tempfile.TemporaryDirectory() as tmp:
         manifest = write_synthetic(Path(tmp) / "data", images=args.images, height=480, width=640)
         batch = min(PRESETS["cpu-small"].batch_size, args.images)
         rows = {"cpu-small": costs(manifest, "cpu-small", batch, args, Path(tmp), "cpu"),
-                "cpu-small, wider shape": costs(manifest, "cpu-small", batch, args, Path(tmp), "cpu", **WIDER_SHAPE)}
+                "cpu-small, ResNet-10 at 144x192": costs(manifest, "cpu-small", batch, args, Path(tmp), "cpu",
+                                                         **NARROW_SHAPE)}
     print(json.dumps({"rows": rows, "isa": torch.backends.cpu.get_cpu_capability()}))
 
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--images", type=int, default=8, help="synthetic 640x480 scenes")
-    parser.add_argument("--steps", type=int, default=3, help="timed training steps per preset")
+    parser.add_argument("--steps", type=int, default=10, help="timed training steps per preset")
     parser.add_argument("--frames", type=int, default=4, help="timed inference frames per preset")
     parser.add_argument("--resnet50-batch", type=int, default=2, help="resnet50-fpn's batch on the CPU")
     parser.add_argument("--cpu-resnet50", action="store_true", help="also time resnet50-fpn on the CPU")
@@ -115,8 +119,9 @@ def main() -> None:
     for row in next(iter(limits.values()))["rows"]:
         print(f"| {row}: training ms per image / inference ms per frame | " + " | ".join(
             f"{r['rows'][row][0]:.0f} / {r['rows'][row][1]:.0f}" for r in limits.values()) + " |")
-    print("| wider shape / cpu-small, training | " + " | ".join(
-        f"{r['rows']['cpu-small, wider shape'][0] / r['rows']['cpu-small'][0]:.2f}x" for r in limits.values()) + " |")
+    print("| cpu-small / ResNet-10 at 144x192, training | " + " | ".join(
+        f"{r['rows']['cpu-small'][0] / r['rows']['cpu-small, ResNet-10 at 144x192'][0]:.2f}x"
+        for r in limits.values()) + " |")
     devices = ["cuda"] if torch.cuda.is_available() else []
     with tempfile.TemporaryDirectory() as tmp:
         manifest = write_synthetic(Path(tmp) / "data", images=args.images, height=480, width=640)

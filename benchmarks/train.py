@@ -1,12 +1,12 @@
 """Training cost of the ``paper`` and ``cpu-small`` presets here, and the data loader's alone.
 
-    python -m benchmarks.train [--images 24] [--steps 3] [--paper-batch 4]
+    python -m benchmarks.train [--images 60] [--steps 8] [--paper-batch 4]
 
 On synthetic 640x480 scenes (tests/lacnet_fixtures.py) it prints
 (1) the loader alone: ``InstanceCrops`` + ``ImageGroupedSampler`` through a ``DataLoader`` in
 this process (0 workers, so one core), at each preset's crop size, against what training takes;
 (2) the cost of a training step (forward, backward, AdamW; channels-last, through
-``lacnet.train.Trainer``, timed after one warm-up step) in ms per crop, float32, with oneDNN free
+``lacnet.train.Trainer``, timed after two warm-up steps) in ms per crop, float32, with oneDNN free
 and limited to AVX2 (``benchmarks.isa``: what an AVX2-only CPU runs), for ``cpu-small`` and for
 ``cpu-small`` in the shape of the paper's encoders (depth encoder the RGB backbone's, layer4 at
 stride 1, 128 px crops: the shape ``cpu-small`` had before its narrow depth encoder), with the
@@ -52,13 +52,16 @@ def step_seconds(manifest: Path, preset: str, batch: int, steps: int, out: Path,
                                      batch_size=batch, num_workers=0, device="cpu", amp=amp, **overrides)
     trainer = Trainer(config, Ranks.start("cpu"), resume=False)
     batches = iter(DataLoader(trainer.crops, batch_size=batch, sampler=trainer.sampler))
-    loaded = [next(batches) for _ in range(steps + 1)]
-    trainer.train_step(iter(loaded[:1]))
+    loaded = [next(batches) for _ in range(steps + WARM_UP)]
+    for b in loaded[:WARM_UP]:
+        trainer.train_step(iter([b]))
     start = time.perf_counter()
-    for b in loaded[1:]:
+    for b in loaded[WARM_UP:]:
         trainer.train_step(iter([b]))
     return (time.perf_counter() - start) / steps
 
+
+WARM_UP = 2  # untimed steps first: oneDNN makes its kernels for each new shape on first use
 
 # cpu-small in the shape of the paper's encoders, at the crop size it had with them
 PAPER_SHAPE = {"depth_backbone": "same", "layer4_stride": 1, "size": 128}
@@ -73,7 +76,7 @@ def child(args: argparse.Namespace) -> None:
         rows = {"cpu-small": (small, step_seconds(manifest, "cpu-small", small, args.steps, Path(tmp), amp=False)),
                 PAPER_SHAPE_ROW: (small, step_seconds(manifest, "cpu-small", small, args.steps,
                                                                     Path(tmp), amp=False, **PAPER_SHAPE)),
-                "paper": (args.paper_batch, step_seconds(manifest, "paper", args.paper_batch, 1, Path(tmp), amp=False))}
+                "paper": (args.paper_batch, step_seconds(manifest, "paper", args.paper_batch, 2, Path(tmp), amp=False))}
         mixed = step_seconds(manifest, "cpu-small", small, args.steps, Path(tmp), amp=True)
         dtype = amp_settings(torch.device("cpu"), True)[0]
     print(json.dumps({"ms_per_crop": {k: 1000 * sec / batch for k, (batch, sec) in rows.items()},
@@ -83,8 +86,8 @@ def child(args: argparse.Namespace) -> None:
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--images", type=int, default=24, help="synthetic 640x480 scenes")
-    parser.add_argument("--steps", type=int, default=3, help="timed steps per row")
+    parser.add_argument("--images", type=int, default=60, help="synthetic 640x480 scenes")
+    parser.add_argument("--steps", type=int, default=8, help="timed steps per row")
     parser.add_argument("--paper-batch", type=int, default=4, help="batch for the paper preset")
     parser.add_argument("--child", action="store_true", help=argparse.SUPPRESS)
     args = parser.parse_args()

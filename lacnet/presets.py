@@ -67,10 +67,11 @@ PAPER = Preset(
 
 # Sized to train in minutes on two CPU cores of either kind (AVX2 only, or AMX with bf16): the RGB
 # encoder a ResNet-18, the depth encoder a ResNet-10 (same channels, one block per stage), both
-# with layer4 at torchvision's stride 2, 96 px crops: about a third of the paper layout's work per
-# crop at 128 px. Every option beyond the paper is on; the grasp commands predict without the
-# mirror-image average (``amodal.predictors.GRASP_FLIP_AVERAGE``). docs/RESULTS.md has what each
-# choice measured; benchmarks/train.py prints the cost per crop.
+# with layer4 at torchvision's stride 2, 96 px crops: a step costs a third of the paper layout's at
+# 128 px in the model alone, 2.3-3.1x less through the trainer. Every option beyond the paper is
+# on; the grasp commands predict without the mirror-image average
+# (``amodal.predictors.GRASP_FLIP_AVERAGE``). docs/RESULTS.md has what each choice measured;
+# benchmarks/train.py prints the cost per crop.
 CPU_SMALL = Preset(
     name="cpu-small", backbone="resnet18", size=96, mask_scales=True, upsample="bilinear", depth_backbone="resnet10",
     layer4_stride=2, loss="bce+dice", hidden_weight=2.0, union_visible=True, flip_average=True, batch_size=16,

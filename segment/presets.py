@@ -1,5 +1,5 @@
 """Named segmenter presets: torchvision's ResNet-50-FPN Mask R-CNN for GPUs and a narrow
-ResNet-10-FPN one that trains on two CPU cores."""
+ResNet-18-FPN one that trains on two CPU cores."""
 from __future__ import annotations
 
 from dataclasses import dataclass
@@ -76,16 +76,16 @@ RESNET50_FPN = Preset(
     batch_size=8, steps=20_000, lr=2e-4, weight_decay=1e-4, warmup_steps=500, grad_clip=10.0,
     checkpoint_every=1_000, log_every=20, val_every=2_000, val_images=100, num_workers=4)
 
-# Sized for the demo's 320x240 foam scenes (14 classes) on two CPU cores: a ResNet-10 (one block
-# per stage) at half torchvision's width with a 32-channel FPN, images at 144x192, shared heads,
+# Sized for the demo's 320x240 foam scenes (14 classes) on two CPU cores: a ResNet-18 at half
+# torchvision's width with a 32-channel FPN, images at 192x256, shared heads,
 # 128 RoIs per image from 300 proposals, batch 2. Fewer pixels and layers let it see more images
 # in the same minutes, which matters more than model size from random initialisation; the 1,030
 # steps are the demo's (6.4 epochs of its 320 training images). Beside other jobs run it with
 # OMP_NUM_THREADS=1 (two OpenMP threads on busy cores are several times slower).
 # benchmarks/segment.py prints the cost per image; docs/RESULTS.md what it finds.
 CPU_SMALL = Preset(
-    name="cpu-small", backbone="resnet10", backbone_width=32, fpn_channels=32, anchor_sizes=(16, 32, 64, 128, 256),
-    box_head_dim=256, mask_head_channels=32, shared_heads=True, min_size=144, max_size=192,
+    name="cpu-small", backbone="resnet18", backbone_width=32, fpn_channels=32, anchor_sizes=(16, 32, 64, 128, 256),
+    box_head_dim=256, mask_head_channels=32, shared_heads=True, min_size=192, max_size=256,
     rpn_pre_nms_train=300, rpn_post_nms_train=300, rpn_pre_nms_test=300, rpn_post_nms_test=100,
     rpn_batch_per_image=128, box_batch_per_image=128, detections_per_image=30,
     batch_size=2, steps=1_030, lr=2e-3, weight_decay=1e-4, warmup_steps=30, grad_clip=10.0,

@@ -65,9 +65,10 @@ def test_stage_minutes_add_up_over_runs(tmp_path, monkeypatch):
 def test_the_estimate_counts_training_left_and_the_later_stages(tmp_path, caplog):
     metrics = tmp_path / "metrics.jsonl"
     assert last_rate(metrics) is None
-    metrics.write_text(json.dumps({"step": 100, "samples_per_s": 8.0}) + "\n" +
+    metrics.write_text(json.dumps({"step": 90, "samples_per_s": 6.0}) + "\n" +
+                       json.dumps({"step": 100, "samples_per_s": 10.0}) + "\n" +
                        json.dumps({"step": 100, "val": {"miou_full": 1.0}}) + "\n{broken")
-    assert last_rate(metrics) == (100, 8.0)
+    assert last_rate(metrics) == (100, 8.0), "the last step, the mean rate"
     with caplog.at_level(logging.INFO, logger="amodal.demo.job"):
         stop = watch_training(metrics, steps=580, batch_size=16, rest=lambda rate: 32.0 / rate, after_s=0.0)
         for _ in range(100):

@@ -87,7 +87,7 @@ def register(sub: argparse._SubParsersAction) -> None:
                           "spheres within 10 cm of the grasp point or the object become rigid bodies as the hand "
                           "comes near (the hand pushes them aside and into the heap), and the heap below resists "
                           "the hand and weighs on the buried object; off: the hand and the object pass through "
-                          "the foam (as before); recorded in the report")
+                          "the foam; recorded in the report")
     rep.add_argument("--out", metavar="report.json", default=None, help="write the report as JSON")
     rep.add_argument("--gui-video", metavar="FILE", default=None,
                      help="also record every trial from an oblique view into this video (.mp4, or .avi "

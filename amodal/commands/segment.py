@@ -44,12 +44,12 @@ def add_train(commands: argparse._SubParsersAction) -> None:
     parser.add_argument("--split", default="train", help="training split (default: train)")
     parser.add_argument("--out", required=True, help="run folder (RUN)")
     parser.add_argument("--preset", default="cpu-small", choices=list(PRESETS),
-                        help="model size and schedule: cpu-small (narrow ResNet-10-FPN sized to train in "
-                             "minutes on two CPU cores at 144x192) or resnet50-fpn (torchvision's "
+                        help="model size and schedule: cpu-small (narrow ResNet-18-FPN sized to train in "
+                             "minutes on two CPU cores at 192x256) or resnet50-fpn (torchvision's "
                              "ResNet-50-FPN layout at 800 px, for GPUs) (default: cpu-small)")
     parser.add_argument("--backbone", default=None, choices=BACKBONE_NAMES,
                         help="the backbone's torchvision ResNet (resnet10: one block per stage) "
-                             "(default: the preset's, cpu-small resnet10)")
+                             "(default: the preset's, cpu-small resnet18)")
     parser.add_argument("--input", default="rgbd", choices=["rgbd", "rgb"],
                         help="rgbd: colour plus depth as a fourth channel, as UOAIS-Net; rgb: colour "
                              "only (default: rgbd)")
@@ -57,7 +57,7 @@ def add_train(commands: argparse._SubParsersAction) -> None:
     parser.add_argument("--batch-size", type=int, default=None, help="images per step (default: the preset's)")
     parser.add_argument("--size", type=size_pair, default=None, metavar="SHORT[:LONG]",
                         help="resize images so the short side is SHORT pixels unless the long side "
-                             "would pass LONG (default: the preset's, cpu-small 144:192)")
+                             "would pass LONG (default: the preset's, cpu-small 192:256)")
     parser.add_argument("--lr", type=float, default=None, help="peak AdamW learning rate (default: the preset's)")
     parser.add_argument("--warmup-steps", type=int, default=None, help="linear warm-up steps (default: the preset's)")
     parser.add_argument("--checkpoint-every", type=int, default=None,

@@ -125,17 +125,21 @@ def watch_training(metrics: Path, *, steps: int, batch_size: int, rest: Callable
 
 
 def last_rate(metrics: Path) -> tuple[int, float] | None:
-    """(step, samples/s) of the last training record in ``metrics``, None before the first."""
+    """(the last step, the mean samples/s so far) of the training records in ``metrics``; None
+    before the first. The mean, not the last record's rate: a step's rate moves by half between
+    records."""
     if not metrics.exists():
         return None
-    for line in reversed(metrics.read_text().splitlines()):
+    steps, rates = [], []
+    for line in metrics.read_text().splitlines():
         try:
             record = json.loads(line)
         except json.JSONDecodeError:
             continue
         if record.get("samples_per_s"):
-            return int(record["step"]), float(record["samples_per_s"])
-    return None
+            steps.append(int(record["step"]))
+            rates.append(float(record["samples_per_s"]))
+    return (steps[-1], sum(rates) / len(rates)) if rates else None
 
 
 def host_settings() -> dict:
