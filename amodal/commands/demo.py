@@ -11,7 +11,7 @@ def register(sub: argparse._SubParsersAction) -> None:
         description="Generate foam scenes, train LAC-Net (cpu-small preset), evaluate it against the "
                     "visible and convex-hull baselines on held-out scenes, replay grasps with "
                     "visible, convex-hull, LAC-Net and ground-truth amodal grasp points, and write DIR/report.md "
-                    "with tables and figures. About 17-20 minutes on 2 AVX2-only CPU cores, less with AMX "
+                    "with tables and figures. About 20 minutes on 2 AVX2-only CPU cores, less with AMX "
                     "(--quick: about 1); after the first minute of training the log estimates the time "
                     "left. DIR holds one demo job "
                     "(DIR/demo.json: seed, plan, presets, version): run the same command again to continue "

@@ -70,5 +70,5 @@ class TimeEstimate:
         return self.later_minutes * self.reference_rate / crops_per_s
 
 
-FULL_ESTIMATE = TimeEstimate(later_minutes=7.4, reference_rate=23.0)  # an AVX2-only 2-core host, float32
+FULL_ESTIMATE = TimeEstimate(later_minutes=9.7, reference_rate=23.0)  # an AVX2-only 2-core host, float32
 QUICK_ESTIMATE = TimeEstimate(later_minutes=0.5, reference_rate=20.0)
