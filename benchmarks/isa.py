@@ -17,6 +17,7 @@ from typing import Callable
 import torch
 
 LIMITS = {"all": None, "AVX2": "AVX2"}
+WARM_UP = 2  # untimed steps before a timed row: oneDNN makes its kernels for each new shape on first use
 
 
 def run_children(module: str, args: list[str]) -> dict[str, dict]:

@@ -30,7 +30,7 @@ from torch.utils.data import DataLoader
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests"))
 from lacnet_fixtures import write_synthetic  # noqa: E402
 
-from benchmarks.isa import measured, table_head  # noqa: E402
+from benchmarks.isa import WARM_UP, measured, table_head  # noqa: E402
 import manifests  # noqa: E402
 from segment.data import collate  # noqa: E402
 from segment.predict import Segmenter  # noqa: E402
@@ -78,8 +78,6 @@ def sync(device: str) -> None:
     if device == "cuda":
         torch.cuda.synchronize()
 
-
-WARM_UP = 2  # untimed steps first: oneDNN makes its kernels for each new shape on first use
 
 # cpu-small in a narrower shape (module docstring)
 NARROW_SHAPE = {"backbone": "resnet10", "min_size": 144, "max_size": 192}

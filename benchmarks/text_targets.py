@@ -20,8 +20,8 @@ from pathlib import Path
 
 import numpy as np
 
-from amodal.demo.replays import replay_jobs
 from amodal.demo.chain import CHAIN, DETECTED_VISIBLE, detected_jobs
+from amodal.demo.replays import replay_jobs
 from amodal.demo.report_chain import names_target
 from benchmarks.demo_seeds import report
 from evaluation.compare import paired, sign_test

@@ -30,7 +30,7 @@ from torch.utils.data import DataLoader
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests"))
 from lacnet_fixtures import write_synthetic  # noqa: E402
 
-from benchmarks.isa import measured, table_head  # noqa: E402
+from benchmarks.isa import WARM_UP, measured, table_head  # noqa: E402
 from lacnet.data import ImageGroupedSampler, InstanceCrops  # noqa: E402
 from lacnet.presets import PRESETS  # noqa: E402
 from lacnet.train import Ranks, TrainConfig, Trainer, amp_settings  # noqa: E402
@@ -60,8 +60,6 @@ def step_seconds(manifest: Path, preset: str, batch: int, steps: int, out: Path,
         trainer.train_step(iter([b]))
     return (time.perf_counter() - start) / steps
 
-
-WARM_UP = 2  # untimed steps first: oneDNN makes its kernels for each new shape on first use
 
 # cpu-small in the shape of the paper's encoders, at the crop size it had with them
 PAPER_SHAPE = {"depth_backbone": "same", "layer4_stride": 1, "size": 128}

@@ -52,11 +52,11 @@ def detections_file(segmenter: Path, heldout: Path) -> Path:
     them (``heldout-detections.json``) names this segmenter checkpoint's and manifest's sha256."""
     from segment.predict import predict_manifest
     path, record_path = segmenter.parent / "heldout-detections.npz", segmenter.parent / "heldout-detections.json"
-    made_from = {"segmenter_sha256": sha256_file(segmenter), "manifest_sha256": sha256_file(heldout)}
-    if path.exists() and record_path.exists() and json.loads(record_path.read_text()) == made_from:
+    inputs = made_from(heldout) | {"segmenter_sha256": sha256_file(segmenter)}
+    if path.exists() and record_path.exists() and json.loads(record_path.read_text()) == inputs:
         return path
     predict_manifest(segmenter, heldout, path)
-    atomic.write_json(record_path, made_from)
+    atomic.write_json(record_path, inputs)
     return path
 
 

@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import json
 import logging
+import os
 import threading
 import time
 from dataclasses import asdict
@@ -114,9 +115,9 @@ def watch_training(metrics: Path, *, steps: int, batch_size: int, rest: Callable
             record = last_rate(metrics)
             if record is not None:
                 step, rate = record
-                left = (steps - step) * batch_size / rate / 60
+                left, later = (steps - step) * batch_size / rate / 60, rest(rate)
                 log.info("about %.0f min left in the whole demo (training %.0f, later stages %.0f; "
-                         "from %.1f crops/s)", left + rest(rate), left, rest(rate), rate)
+                         "from %.1f crops/s)", left + later, left, later, rate)
                 return
             stop.wait(poll_s)
 
@@ -145,8 +146,6 @@ def last_rate(metrics: Path) -> tuple[int, float] | None:
 def host_settings() -> dict:
     """What the host's CPU gives training: its instruction set as torch sees it, oneDNN's limit
     (``ONEDNN_MAX_CPU_ISA``), the mixed precision LAC-Net's training uses there, torch's version."""
-    import os
-
     import torch
 
     from lacnet.train import amp_settings

@@ -169,7 +169,7 @@ def write_report(out: Path, *, plan, quick: bool, seed: int, minutes: dict[str, 
                  browser: Path | None = None) -> Path:
     """Write ``report.md``, its figures and ``report.html`` under ``out``, linking ``browser``
     (the index of the held-out scenes' site) and the raw-frame ``chain``'s section
-    (:func:`amodal.raw_frames.run_chain`) when given; returns the markdown report's path. The
+    (:func:`amodal.demo.chain.run_chain`) when given; returns the markdown report's path. The
     Settings section shows the ``plan``, the ``seed``, this host and the ``minutes`` of each stage."""
     from amodal.demo.job import host_settings
     from amodal.demo.report_chain import chain_section

@@ -5,7 +5,7 @@ from pathlib import Path
 
 from amodal.demo.chain import run_chain, train_segmenter
 from amodal.demo.job import StageClock, claim, job_record
-from amodal.demo.plan import FULL, FULL_CHAIN, QUICK, QUICK_CHAIN
+from amodal.demo.plan import FULL, FULL_CHAIN, FULL_ESTIMATE, QUICK, QUICK_CHAIN, QUICK_ESTIMATE
 from amodal.demo.replays import GraspJob, replay_jobs
 from amodal.demo.report import write_report
 from amodal.demo.stages import evaluate_lacnet, generate, scene_data, train
@@ -19,8 +19,7 @@ def run_demo(out: str | Path, *, quick: bool = False, seed: int = 0) -> Path:
     from browse import SiteConfig, build_site
     from evaluation import GROUND_TRUTH, evaluate
     out = Path(out)
-    plan = QUICK if quick else FULL
-    chain_plan = QUICK_CHAIN if quick else FULL_CHAIN
+    plan, chain_plan, estimate = (QUICK, QUICK_CHAIN, QUICK_ESTIMATE) if quick else (FULL, FULL_CHAIN, FULL_ESTIMATE)
     out.mkdir(parents=True, exist_ok=True)
     claim(out, job_record(seed=seed, quick=quick, plan=plan, chain_plan=chain_plan, version=package_version()))
     clock = StageClock(out)
@@ -30,7 +29,7 @@ def run_demo(out: str | Path, *, quick: bool = False, seed: int = 0) -> Path:
     grasp_m = generate(out / "data/grasp", plan, seed=seed + 2, scenes=plan.grasp_scenes, single=True,
                        instances="mixed")
     clock.stage("[2/6] training LAC-Net (cpu-small, %d steps at %dx%d)", plan.steps, plan.size, plan.size)
-    checkpoint = train(out / "run", train_m, heldout_m, plan, seed=seed)
+    checkpoint = train(out / "run", train_m, heldout_m, plan, estimate, seed=seed)
     clock.stage("[3/6] evaluating on the held-out scenes")
     methods = {"visible": "visible", "convex-hull": "convex-hull"}
     inputs = made_from(heldout_m)

@@ -11,7 +11,7 @@ from pathlib import Path
 from typing import TYPE_CHECKING
 
 from amodal.demo.job import watch_training
-from amodal.demo.plan import FULL_ESTIMATE, GRASP_COVER, GRASP_FOAM_DEPTH, QUICK, QUICK_ESTIMATE, DemoPlan
+from amodal.demo.plan import GRASP_COVER, GRASP_FOAM_DEPTH, DemoPlan, TimeEstimate
 from amodal.runtime import in_stage_process, package_version
 
 if TYPE_CHECKING:
@@ -47,9 +47,11 @@ def scene_data(out: Path, plan: DemoPlan, *, seed: int) -> tuple[Path, Path]:
             generate(out / "heldout", plan, seed=seed + 1, scenes=plan.heldout_scenes, instances="mixed"))
 
 
-def train(out: Path, manifest: Path, heldout: Path, plan: DemoPlan, *, seed: int = 0) -> Path:
+def train(out: Path, manifest: Path, heldout: Path, plan: DemoPlan, estimate: TimeEstimate, *,
+          seed: int = 0) -> Path:
     """Train LAC-Net with the ``cpu-small`` preset (resized by the plan) from initialisation and
-    data order ``seed``; returns the checkpoint."""
+    data order ``seed``, logging the whole demo's time left from ``estimate``; returns the
+    checkpoint."""
     from lacnet.train import TrainConfig, logged_steps
     from lacnet.train import train as run_training
     checkpoint = out / "checkpoint.pt"
@@ -60,7 +62,6 @@ def train(out: Path, manifest: Path, heldout: Path, plan: DemoPlan, *, seed: int
                      val_every=max(1, plan.steps // 3), checkpoint_every=max(1, plan.steps // 6))
     steps_done = logged_steps(out / "metrics.jsonl", plan.steps)
     if steps_done < plan.steps:
-        estimate = QUICK_ESTIMATE if plan == QUICK else FULL_ESTIMATE
         watch = watch_training(out / "metrics.jsonl", steps=plan.steps, batch_size=plan.batch_size,
                                rest=estimate.later)
         try:
