@@ -16,7 +16,7 @@ from amodal.extras import missing_extra
 from amodal.runtime import package_version, set_up_process
 from manifests.errors import ConfigError, InputError
 
-COMMANDS = ["demo", "generate", "convert", "export", "manifest", "show", "train", "segment", "eval", "predict",
+COMMANDS = ["demo", "generate", "convert", "occlude", "export", "manifest", "show", "train", "segment", "eval", "predict",
             "grasp", "browse"]
 
 log = logging.getLogger("amodal")

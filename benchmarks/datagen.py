@@ -13,7 +13,13 @@ the shards through ``manifests.Writer``. The depth models (``--depth-noise reals
 ``d435``) are timed apart, on the fast method's exact depth images: CPU ms per image and the share
 of pixels each leaves invalid.
 
-    python -m benchmarks.datagen [--scenes 4] [--naive-scenes 1] [--naive-limit 120]
+The looks of real captures are timed against the generator's earlier settings, in the same run and
+on the same scenes: "plain" is the support plane alone, plain-coloured objects with one material,
+views at 55-90 degrees from 0.5-0.8 m, RGB as rendered and exact depth; "real-looking" is every
+default on (a room around a finite table, textured objects with varied materials, views at 25-90
+degrees from 0.45-1.3 m, random lights, RGB effects) with the D435 depth model, as the demo makes.
+
+    python -m benchmarks.datagen [--scenes 4] [--naive-scenes 1] [--naive-limit 120] [--looks-scenes 4]
 """
 from __future__ import annotations
 
@@ -74,16 +80,32 @@ def depth_models(dataset: str) -> None:
               f"(range {100 * min(invalid):.1f}-{100 * max(invalid):.1f} %)")
 
 
+def plain(config: GenerateConfig) -> GenerateConfig:
+    """``config`` with the generator's earlier look: no room, plain objects, steep views, RGB as rendered."""
+    return replace(config, room=False, object_textures=0.0, materials=False, rgb_effects=False,
+                   elevation=(55.0, 90.0), distance=(0.5, 0.8), depth_noise="none")
+
+
+def looks(config: GenerateConfig, scenes: list[dict]) -> None:
+    """Print the plain and the real-looking generator's figures on ``scenes`` and their ratio."""
+    with tempfile.TemporaryDirectory() as tmp:
+        before = report("plain", *measure(plain(config), scenes, f"{tmp}/plain"))
+        after = report("real-looking", *measure(replace(config, depth_noise="d435"), scenes, f"{tmp}/real"))
+    print(f"real-looking vs plain: {before / after:.2f}x the images per second (CPU)")
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--scenes", type=int, default=4, help="scenes for the fast method (default 4)")
     parser.add_argument("--naive-scenes", type=int, default=1, help="scenes for the naive method (default 1)")
     parser.add_argument("--naive-limit", type=float, default=120.0,
                         help="wall seconds after which the naive pour stops (default 120)")
+    parser.add_argument("--looks-scenes", type=int, default=4,
+                        help="scenes for the plain against real-looking comparison (default 4; 0 = skip it)")
     parser.add_argument("--seed", type=int, default=0, help="dataset seed (default 0)")
     args = parser.parse_args()
     logging.basicConfig(level=logging.INFO, format="%(message)s")
-    config = GenerateConfig(scenes=max(args.scenes, args.naive_scenes), views=5, setup="mixed",
+    config = GenerateConfig(scenes=max(args.scenes, args.naive_scenes, args.looks_scenes), views=5, setup="mixed",
                             objects_per_scene=(15, 15), foam_depth=(0.02, 0.06), seed=args.seed)
     work = tasks(config)
     with tempfile.TemporaryDirectory() as tmp:
@@ -92,6 +114,8 @@ def main() -> None:
         naive_config = replace(config, naive=True, naive_foam_limit=args.naive_limit)
         naive = report("naive", *measure(naive_config, work[:args.naive_scenes], f"{tmp}/naive"))
     print(f"speed-up fast vs naive: {naive / fast:.1f}x (naive pour capped at {args.naive_limit:.0f} s: a lower bound)")
+    if args.looks_scenes:
+        looks(config, work[:args.looks_scenes])
     hours = DATASET_IMAGES * fast / CORES / 3600
     print(f"{DATASET_IMAGES} images on {CORES} cores: {hours:.2f} h at {fast:.3f} CPU s/image "
           f"({'fits' if hours <= BUDGET_HOURS else 'does not fit'} in {BUDGET_HOURS:.0f} h)")

@@ -1,6 +1,6 @@
 """Converters of public amodal datasets to the unified format, and the export back to UOAIS-Sim.
 
-Each source module (``uoais_sim``, ``osd_amodal``, ``bop``) lists its images as JSON-able *tasks*
+Each source module (``uoais_sim``, ``osd_amodal``, ``bop``, ``rgbd_folder``) lists its images as JSON-able *tasks*
 (``build_tasks``) and turns one task into one :class:`manifests.Sample` (``convert_image``);
 :func:`make_job` wraps the two into a :class:`manifests.jobs.Job`, so writing, workers, resume and
 ``--on-error`` are those of the shared runner. A task is a dict with ``split`` and ``source`` (the

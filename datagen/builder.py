@@ -10,13 +10,15 @@ an image's ``meta["scene"]`` can be rebuilt exactly::
     world = build_world(scene, client, Library())
     world.objects[k]          # body id of scene.objects[k]
 
-Bodies: the support (an infinite collision plane shown as a textured 3 x 3 m quad, plus a
-five-box tray for ``bin``), one body per object at its recorded pose (dynamic, ``mass``), and the
-foam: visual-only meshes of all its spheres (three shades) and of the filler surface below
-them. ``foam_bodies=True`` adds each sphere as a rigid body too (radius rounded to 0.1 mm),
-for interaction (grasping). Collision shapes of OBJ objects are one convex hull per mesh part,
-so a cup or bowl collides as if closed; the foam is placed on the visual surfaces (it may lie
-inside such a hull).
+Bodies: the support (an infinite collision plane shown as a textured 3 x 3 m quad, or, with a
+room, not shown itself but under the room's visual-only surfaces (:mod:`datagen.room`), plus a
+five-box tray for ``bin``), one body per object at its recorded pose (dynamic, ``mass``; a
+recoloured object shows its ``color`` times its procedural ``texture``, when it has one: the
+TinyRenderer multiplies the two), and the foam: visual-only meshes of all its spheres (three
+shades) and of the filler surface below them. ``foam_bodies=True`` adds each sphere as a rigid
+body too (radius rounded to 0.1 mm), for interaction (grasping). Collision shapes of OBJ objects
+are one convex hull per mesh part, so a cup or bowl collides as if closed; the foam is placed on
+the visual surfaces (it may lie inside such a hull).
 """
 from __future__ import annotations
 
@@ -28,7 +30,9 @@ import pybullet as pb
 
 from datagen.assets import Library
 from datagen.mesh_lists import MESH_LISTS
-from datagen.scene import Foam, Scene, SceneObject, Setup
+from datagen.object_textures import object_texture_path
+from datagen.room import room_parts
+from datagen.scene import Foam, Room, Scene, SceneObject, Setup
 from datagen.textures import texture_path
 
 PLANE_HALF = 1.5
@@ -79,7 +83,8 @@ def mesh_body(client: int, vertices: np.ndarray, faces: np.ndarray, normals: np.
     return pb.createMultiBody(0, -1, mesh_visual(client, vertices, faces, normals, rgba), physicsClientId=client)
 
 
-def _support(setup: Setup, client: int, library: Library) -> list[int]:
+def _plane(setup: Setup, client: int, library: Library) -> int:
+    """The collision plane at z = 0, shown as the textured 3 x 3 m quad (a set-up without a room)."""
     h = PLANE_HALF
     quad = np.array([[-h, -h, 0.0], [h, -h, 0.0], [h, h, 0.0], [-h, h, 0.0]])
     uvs = np.array([[0.0, 0.0], [1.0, 0.0], [1.0, 1.0], [0.0, 1.0]]) * PLANE_TILES
@@ -89,7 +94,27 @@ def _support(setup: Setup, client: int, library: Library) -> list[int]:
                                physicsClientId=client)
     texture = pb.loadTexture(str(texture_path(setup.texture, library.cache_dir)), physicsClientId=client)
     pb.changeVisualShape(plane, -1, textureUniqueId=texture, physicsClientId=client)
+    return plane
+
+
+def _room(room: Room, client: int, library: Library, textures: dict[str, int]) -> list[int]:
+    """The collision plane at z = 0 with its own visual hidden (alpha 0; the table top shows z = 0),
+    then one static, visual-only body per surface of :func:`datagen.room.room_parts`."""
+    plane = pb.createMultiBody(0, pb.createCollisionShape(pb.GEOM_PLANE, physicsClientId=client),
+                               physicsClientId=client)
+    pb.changeVisualShape(plane, -1, rgbaColor=[1.0, 1.0, 1.0, 0.0], physicsClientId=client)
     bodies = [plane]
+    for part in room_parts(room):
+        visual = mesh_visual(client, part.vertices, part.faces, part.normals, part.color, uvs=part.uvs)
+        bodies.append(pb.createMultiBody(0, -1, visual, physicsClientId=client))
+        if part.texture is not None:
+            texture = _texture(client, texture_path(part.texture, library.cache_dir), textures)
+            pb.changeVisualShape(bodies[-1], -1, textureUniqueId=texture, physicsClientId=client)
+    return bodies
+
+
+def _support(setup: Setup, client: int, library: Library, textures: dict[str, int]) -> list[int]:
+    bodies = [_plane(setup, client, library)] if setup.room is None else _room(setup.room, client, library, textures)
     if setup.kind == "bin":
         halves, centres = setup.bin_boxes()
         n = len(halves)
@@ -101,7 +126,15 @@ def _support(setup: Setup, client: int, library: Library) -> list[int]:
     return bodies
 
 
-def _object(obj: SceneObject, client: int, library: Library) -> int:
+def _texture(client: int, path, loaded: dict[str, int]) -> int:
+    """The id of the image at ``path`` in ``client``, loaded once per build (``loaded``: path -> id)."""
+    key = str(path)
+    if key not in loaded:
+        loaded[key] = pb.loadTexture(key, physicsClientId=client)
+    return loaded[key]
+
+
+def _object(obj: SceneObject, client: int, library: Library, textures: dict[str, int]) -> int:
     asset = library.resolve(obj.mesh_id)
     if asset.is_urdf:
         body = pb.loadURDF(str(asset.path), obj.position, obj.orientation, globalScaling=float(obj.scale[0]),
@@ -115,12 +148,15 @@ def _object(obj: SceneObject, client: int, library: Library) -> int:
         body = pb.createMultiBody(obj.mass, col, vis, obj.position, obj.orientation, physicsClientId=client)
         links = range(-1, 0)
     pb.resetBasePositionAndOrientation(body, obj.position, obj.orientation, physicsClientId=client)
+    looks = {} if obj.color is None else {"rgbaColor": obj.color}
+    if obj.texture is not None:
+        looks["textureUniqueId"] = _texture(client, object_texture_path(obj.texture, library.cache_dir), textures)
     for link in links:
         pb.changeDynamics(body, link, mass=obj.mass if link == -1 else -1, lateralFriction=0.8,
                           rollingFriction=ROLLING_FRICTION, spinningFriction=ROLLING_FRICTION, restitution=0.05,
                           linearDamping=0.1, angularDamping=0.3, physicsClientId=client)
-        if obj.color is not None:
-            pb.changeVisualShape(body, link, rgbaColor=obj.color, physicsClientId=client)
+        if looks:
+            pb.changeVisualShape(body, link, physicsClientId=client, **looks)
     return body
 
 
@@ -172,8 +208,9 @@ def build_world(scene: Scene, client: int, library: Library, *, foam: bool = Tru
     and never emptied, so it would keep each of the hundreds of object variants a long job draws."""
     pb.setPhysicsEngineParameter(enableFileCaching=0, physicsClientId=client)
     pb.setGravity(0, 0, -9.81, physicsClientId=client)
-    world = World(client=client, objects=[_object(o, client, library) for o in scene.objects],
-                  support=_support(scene.setup, client, library))
+    textures: dict[str, int] = {}
+    world = World(client=client, objects=[_object(o, client, library, textures) for o in scene.objects],
+                  support=_support(scene.setup, client, library, textures))
     if foam and scene.foam is not None and scene.foam.spheres is not None:
         add_foam(world, scene.foam, bodies=foam_bodies)
     return world

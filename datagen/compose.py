@@ -2,10 +2,12 @@
 
 Each aspect draws from its own child of the scene's ``SeedSequence`` (support, objects, foam,
 views), so changing how one aspect is sampled never changes the others. Objects get a random
-class, asset, scale (per axis for parametric meshes, uniform for pybullet_data models, none for
-user models, which keep their real size), colour (parametric meshes and blobs; its basic colour
-name is recorded with it, :mod:`datagen.object_colours`), orientation and a spot over the drop
-area; :func:`datagen.physics.drop` stacks and drops them.
+class, asset, scale (per axis for parametric meshes, uniform for pybullet_data models; user models
+get their file's unit in metres (``--objects-scale``, drawing nothing), or under ``fit`` a uniform
+scale drawn so that their largest extent lies in ``FIT_EXTENT``), colour (parametric meshes and
+blobs; its basic colour name is recorded with it, :mod:`datagen.object_colours`), orientation and a spot over the drop
+area; :func:`datagen.physics.drop` stacks and drops them. Their looks, a procedural print texture
+multiplied by the colour and a material, are drawn from the looks stream (:func:`_looks`).
 """
 from __future__ import annotations
 
@@ -14,10 +16,13 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from datagen.assets import ALL, MIXED, SEEN, UNSEEN, Library
+from datagen.assets import ALL, FIT_EXTENT, MIXED, SEEN, UNSEEN, Library
 from datagen.cameras import ViewRange, sample_camera
 from datagen.colour_names import colour_name
+from datagen.colour_temperature import draw_kelvin, kelvin_to_rgb
+from datagen.room import Clearance, draw_room
 from datagen.scene import FOAM_PLACEMENT, REFERENCE_IRRADIANCE, Foam, Light, Scene, SceneObject, Setup
+from datagen.object_textures import random_object_texture
 from datagen.textures import random_texture
 
 TABLE_DROP_HALF = 0.15
@@ -25,6 +30,17 @@ TABLE_FOAM_HALF = 0.22
 TABLE_MOUND_HALF = 0.32  # room for a mound over a tall object's end to fall off before the region's edge
 BIN_MARGIN = 0.03
 MIN_FOAM_DEPTH = 0.001
+METALLIC_SHARE = 0.15  # of objects with a material (SceneRanges.materials)
+# Children of a scene's SeedSequence: support, objects, foam, views (the first four, as before rooms),
+# room, object looks (textures, materials).
+STREAMS = 6
+# A view's main light (_light): a window (low, daylight) or a ceiling lamp (high, warm to neutral);
+# elevations in degrees above the table, colour temperatures in kelvin; sun + sky irradiance per
+# REFERENCE_IRRADIANCE and the sun's share of it.
+WINDOW_SHARE = 0.35
+WINDOW_ELEVATION, LAMP_ELEVATION = (10.0, 40.0), (40.0, 90.0)
+WINDOW_KELVIN, LAMP_KELVIN = (4500.0, 6500.0), (2700.0, 5000.0)
+LIGHT_TOTAL, SUN_SHARE = (0.7, 1.5), (0.2, 0.7)
 
 
 @dataclass
@@ -44,6 +60,13 @@ class SceneRanges:
     sharp_probability: float = 0.3
     foam_placement: int = FOAM_PLACEMENT
     instances: str = ALL  # object-instance pool (datagen.assets.POOLS)
+    room: bool = True  # a finite table in a room (datagen.room); False: the 3 x 3 m plane alone
+    object_textures: float = 0.6  # share of parametric objects (recoloured, with UVs) given a print texture
+    materials: bool = True  # per-object roughness / specular / metallic variation
+    elevation: tuple[float, float] = (25.0, 90.0)  # view elevation above the table, degrees
+    distance: tuple[float, float] = (0.45, 1.3)  # camera distance from the look-at point, metres
+    camera: str = "d435"  # intrinsics: d435, kinect or "fx,fy,cx,cy" (datagen.cameras)
+    objects_scale: str = "auto"  # user meshes' unit: auto, m, mm or fit (datagen.assets.OBJECT_SCALES)
 
 
 def _color(rng: np.random.Generator) -> list[float]:
@@ -69,7 +92,8 @@ def drop_area(setup: Setup) -> list[float]:
     return [-h, -h, h, h]
 
 
-def _objects(rng: np.random.Generator, ranges: SceneRanges, library: Library, setup: Setup) -> list[SceneObject]:
+def _objects(rng: np.random.Generator, ranges: SceneRanges, library: Library, setup: Setup,
+             looks: np.random.Generator) -> list[SceneObject]:
     x0, y0, x1, y1 = drop_area(setup)
     out = []
     for _ in range(int(rng.integers(ranges.objects[0], ranges.objects[1] + 1))):
@@ -80,16 +104,33 @@ def _objects(rng: np.random.Generator, ranges: SceneRanges, library: Library, se
             scale = list(rng.uniform(0.85, 1.15) * rng.uniform(0.9, 1.1, 3))
         elif asset.source == "pybullet_data":
             scale = [float(rng.uniform(0.8, 1.2))] * 3
+        elif ranges.objects_scale == "fit":
+            scale = [float(rng.uniform(*FIT_EXTENT)) / library.largest_extent(asset)] * 3
         else:
-            scale = [1.0] * 3
+            scale = [library.unit_scale(asset, ranges.objects_scale)] * 3
         q = rng.normal(size=4)
         color = _color(rng) if asset.recolor else None
+        texture, material = _looks(looks, ranges, asset.source == "parametric")
         out.append(SceneObject(mesh_id=asset.mesh_id, category=category, scale=[float(s) for s in scale],
                                color=color, color_name=None if color is None else colour_name(color),
                                instance_pool=None if pool == ALL else library.pool_of(category, asset.mesh_id),
                                position=[float(rng.uniform(x0, x1)), float(rng.uniform(y0, y1)), setup.floor],
-                               orientation=list(q / np.linalg.norm(q)), mass=float(rng.uniform(0.1, 0.4))))
+                               orientation=list(q / np.linalg.norm(q)), mass=float(rng.uniform(0.1, 0.4)),
+                               texture=texture, material=material))
     return out
+
+
+def _looks(rng: np.random.Generator, ranges: SceneRanges, textured: bool) -> tuple[str | None, dict | None]:
+    """An object's procedural texture (:mod:`datagen.object_textures`; for the share
+    ``ranges.object_textures`` of the ``textured`` ones: parametric meshes, recoloured and with UVs)
+    and, with ``ranges.materials``, its material (``METALLIC_SHARE`` of objects metallic). Draws the
+    same numbers whatever it picks, so one object's looks never shift another's."""
+    dressed, texture = rng.random() < ranges.object_textures, random_object_texture(rng)
+    metal = rng.random() < METALLIC_SHARE
+    roughness, metallic, specular = rng.uniform(0.15, 0.85), rng.uniform(0.7, 1.0), rng.uniform(0.2, 0.8)
+    material = {"roughness": float(roughness * (0.5 if metal else 1.0)), "specular": float(specular),
+                "metallic": float(metallic) if metal else 0.0}
+    return texture if dressed and textured else None, material if ranges.materials else None
 
 
 def _foam(rng: np.random.Generator, ranges: SceneRanges, setup: Setup) -> Foam | None:
@@ -111,24 +152,31 @@ def _foam(rng: np.random.Generator, ranges: SceneRanges, setup: Setup) -> Foam |
 
 
 def _light(rng: np.random.Generator, sharp_probability: float) -> Light:
-    """A sun 35-90 degrees high and a bright sky; the sun's disc small (sharp shadows) with
-    ``sharp_probability``, else broad (soft shadows)."""
-    el, az = np.radians(rng.uniform(35, 90)), rng.uniform(0, 2 * np.pi)
+    """The main light of a room: with ``WINDOW_SHARE`` daylight through a window (low, cool),
+    else a ceiling lamp (high, warm to neutral); its colour from a colour temperature, its
+    strength and the sky's (ambient) share of it over ``LIGHT_TOTAL`` and ``SUN_SHARE``; its disc
+    small (sharp shadows) with ``sharp_probability``, else broad (soft shadows)."""
+    window = rng.random() < WINDOW_SHARE
+    elevation, kelvin = (WINDOW_ELEVATION, WINDOW_KELVIN) if window else (LAMP_ELEVATION, LAMP_KELVIN)
+    el, az = np.radians(rng.uniform(*elevation)), rng.uniform(0, 2 * np.pi)
     direction = [float(np.cos(el) * np.cos(az)), float(np.cos(el) * np.sin(az)), float(np.sin(el))]
-    color = [float(c) for c in 1 - rng.uniform(0, 0.15, 3)]
-    sky, sun = (REFERENCE_IRRADIANCE * float(rng.uniform(lo, hi)) for lo, hi in ((0.45, 0.7), (0.3, 0.55)))
+    temperature = draw_kelvin(rng, kelvin)
+    total, share = REFERENCE_IRRADIANCE * float(rng.uniform(*LIGHT_TOTAL)), float(rng.uniform(*SUN_SHARE))
     angle = float(rng.uniform(0.5, 8.0) if rng.random() < sharp_probability else rng.uniform(15.0, 45.0))
-    return Light(direction=direction, color=color, irradiance=sun, sky_irradiance=sky, angle=angle)
+    return Light(direction=direction, color=kelvin_to_rgb(temperature), irradiance=total * share,
+                 sky_irradiance=total * (1 - share), angle=angle, temperature=temperature)
 
 
 def compose(seed: int, ranges: SceneRanges, library: Library) -> Scene:
     """A random scene (objects not yet dropped, foam not yet placed) from ``seed``."""
-    r_setup, r_objects, r_foam, r_views = (np.random.default_rng(s) for s in np.random.SeedSequence(seed).spawn(4))
+    r_setup, r_objects, r_foam, r_views, r_room, r_looks = (
+        np.random.default_rng(s) for s in np.random.SeedSequence(seed).spawn(STREAMS))
     setup = _setup(r_setup, ranges.setup)
-    x0, y0, x1, y1 = drop_area(setup)
-    target = [(x0 + x1) / 2, (y0 + y1) / 2, setup.floor]
-    views = ViewRange()
-    cameras = [sample_camera(r_views, target, ranges.width, ranges.height, views) for _ in range(ranges.views)]
+    if ranges.room:
+        setup.room = draw_room(r_room, setup, Clearance(TABLE_MOUND_HALF, ranges.elevation, ranges.distance))
+    views = ViewRange(elevation=ranges.elevation, distance=ranges.distance, camera=ranges.camera)
+    cameras = [sample_camera(r_views, drop_area(setup), setup.floor, ranges.width, ranges.height, views)
+               for _ in range(ranges.views)]
     lights = [_light(r_views, ranges.sharp_probability) for _ in range(ranges.views)]
-    return Scene(setup=setup, objects=_objects(r_objects, ranges, library, setup), foam=_foam(r_foam, ranges, setup),
-                 cameras=cameras, lights=lights)
+    return Scene(setup=setup, objects=_objects(r_objects, ranges, library, setup, r_looks),
+                 foam=_foam(r_foam, ranges, setup), cameras=cameras, lights=lights)

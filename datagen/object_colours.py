@@ -2,7 +2,9 @@
 and how it is read back from any provenance, also provenance made before it was recorded.
 
 A recoloured object (parametric meshes, blobs) is named from its RGBA ``color``
-(:func:`datagen.colour_names.colour_name`, at composition). An asset with its own colours
+(:func:`datagen.colour_names.colour_name`, at composition), also one with a print texture: the
+print is multiplied by the colour and is mostly a near-white ground (:mod:`datagen.object_textures`),
+so its albedo nearly always keeps that name (measured in docs/DATAGEN.md). An asset with its own colours
 (``color`` None: the pybullet_data duck, teddy and mug, user meshes with their materials or
 textures) is named from its albedo as the PyBullet renderer draws it: the object alone, seen
 from straight above its bounding box by an ``ALBEDO_SIZE`` px square camera, lit by ambient

@@ -15,8 +15,9 @@ id = object index + 1, the same in every view of a scene); the others stay in pr
 ``sample.meta`` (the provenance; everything needed to rebuild the scene with
 :func:`rebuild_world`):
 
-- ``generator``: ``"amodal generate"``, ``datagen_version``: layout version of the meta (2: lights
-  in physical terms; 1 recorded the PyBullet renderer's light coefficients)
+- ``generator``: ``"amodal generate"``, ``datagen_version``: layout version of the meta (3: with a
+  room, object textures and materials, view geometry and RGB effects; 2: lights in physical terms;
+  1 recorded the PyBullet renderer's light coefficients)
 - ``scene_index``, ``scene_seed``, ``view``: which scene and which of its views
 - ``scene``: :meth:`datagen.scene.Scene.to_dict` (support, objects with ``mesh_id``, ``scale``,
   ``color``, ``color_name`` (:mod:`datagen.object_colours`), ``position``, ``orientation``;
@@ -24,8 +25,14 @@ id = object index + 1, the same in every view of a scene); the others stay in pr
   = 1) and the checksum of the placed spheres; all cameras and lights)
 - ``camera``: this view's camera (``K``, ``width``, ``height``, ``world_from_camera``,
   ``near``, ``far``), ``light``: this view's light
+- ``view_geometry``: where this view looks from (:func:`datagen.cameras.view_geometry`, read from
+  its pose): ``elevation_deg`` above the support surface, ``azimuth_deg``, ``distance_m`` from the
+  look-at point on the surface, ``height_m`` above the surface (absent in datasets made before it)
 - ``instance_objects``: scene object index of each instance; ``objects_in_view``: indices of
   objects with any visible pixel
+- ``rgb_effects``: the camera effects applied to this view's RGB after rendering
+  (:func:`datagen.rgb_effects.draw_effects`: every parameter and the noise's seed; None when
+  ``--rgb-effects off`` or in datasets made before them); :func:`render_recorded` redraws the image
 - ``depth_noise``: ``"none"``, ``"realsense"`` or ``"d435"``; ``counters``: ``small_objects`` (objects in
   view but under ``min_visible_px``)
 """
@@ -40,8 +47,9 @@ from typing import Callable, Iterator
 import numpy as np
 import pybullet as pb
 
-from datagen.assets import ALL, POOLS, Library
+from datagen.assets import ALL, OBJECT_SCALES, POOLS, Library
 from datagen.builder import World, add_foam, build_world
+from datagen.cameras import check_views, view_geometry
 from datagen.compose import MIN_FOAM_DEPTH, SceneRanges, compose
 from datagen.foam import place_foam, pour_foam
 from datagen.masks import amodal_masks
@@ -50,14 +58,16 @@ from datagen.noise import realsense
 from datagen.object_colours import name_own_colours
 from datagen.physics import drop
 from datagen.quiet_pybullet import import_pybullet_quietly
+from datagen.render.base import Frame
 from datagen.render.pybullet_render import PyBulletRenderer
-from datagen.scene import Scene
+from datagen.rgb_effects import apply_effects, draw_effects
+from datagen.scene import Camera, Light, Scene
 from datagen.settle import SETTLED, settle_foam
 from manifests import jobs
 from manifests.errors import ConfigError, InputError
 from manifests.sample import Sample
 
-DATAGEN_VERSION = 2
+DATAGEN_VERSION = 3
 SHARD_SCENES = 8  # 40 images per shard at 5 views: fine-grained resume, enough shards for the workers
 REALSENSE_DEPTH_SCALE = 1e-3
 DEPTH_NOISE = ("none", "realsense", "d435")
@@ -93,6 +103,14 @@ class GenerateConfig:
     renderer: str = "pybullet"
     samples: int = 16
     denoise: bool = False
+    room: bool = True
+    object_textures: float = 0.6
+    materials: bool = True
+    elevation: tuple[float, float] = (25.0, 90.0)
+    distance: tuple[float, float] = (0.45, 1.3)
+    camera: str = "d435"
+    objects_scale: str = "auto"  # user meshes' unit (datagen.assets.OBJECT_SCALES)
+    rgb_effects: bool = True
     naive: bool = False
     naive_foam_limit: float = 300.0
 
@@ -110,9 +128,11 @@ class GenerateConfig:
                   (self.depth_noise in DEPTH_NOISE, "depth_noise", "use none, realsense or d435"),
                   (self.min_visible_px >= 1, "min_visible_px", "need >= 1"),
                   (0 <= self.val_fraction <= 1, "val_fraction", "need 0..1"),
+                  (0 <= self.object_textures <= 1, "object_textures", "need a share 0..1"),
                   (self.shard_scenes >= 1, "shard_scenes", "need >= 1"),
                   (self.renderer in ("pybullet", "blender"), "renderer", "use pybullet or blender"),
                   (self.instances in POOLS, "instances", f"use one of {', '.join(POOLS)}"),
+                  (self.objects_scale in OBJECT_SCALES, "objects_scale", f"use one of {', '.join(OBJECT_SCALES)}"),
                   (self.samples >= 1, "samples", "need >= 1")]
         if self.foam_cover is not None:
             lo, hi = self.foam_cover
@@ -123,6 +143,7 @@ class GenerateConfig:
         for ok, name, need in checks:
             if not ok:
                 raise ConfigError(name, getattr(self, name), need)
+        check_views(tuple(self.elevation), tuple(self.distance), self.camera, self.width, self.height)
         if self.renderer == "blender":
             from datagen.render.blender_render import require_bpy
             require_bpy(self.denoise)
@@ -137,7 +158,10 @@ class GenerateConfig:
                            classes=tuple(library.expand(self.classes)), foam_depth=tuple(self.foam_depth),
                            foam_cover=None if self.foam_cover is None else tuple(self.foam_cover),
                            width=self.width, height=self.height, views=self.views,
-                           foam_placement=SETTLED if self.foam_settle else 1, instances=self.instances)
+                           foam_placement=SETTLED if self.foam_settle else 1, instances=self.instances,
+                           room=self.room, object_textures=self.object_textures, materials=self.materials,
+                           elevation=tuple(self.elevation), distance=tuple(self.distance), camera=self.camera,
+                           objects_scale=self.objects_scale)
 
 
 def scene_seed(seed: int, index: int) -> int:
@@ -232,10 +256,11 @@ def scene_samples(config: GenerateConfig, task: dict, timer: Timer | None = None
                 depth, scale = realsense(depth, np.asarray(camera.K), noise_rng), REALSENSE_DEPTH_SCALE
             elif config.depth_noise == "d435":
                 depth, scale = d435(depth, np.asarray(camera.K), noise_rng, frame.rgb), REALSENSE_DEPTH_SCALE
-            out.append((Sample(rgb=frame.rgb, depth=depth, K=np.asarray(camera.K), visible_masks=visible,
-                               amodal_masks=amodal, instance_ids=ids,
+            effects = draw_effects(np.random.default_rng([task["seed"], 5, view])) if config.rgb_effects else None
+            out.append((Sample(rgb=apply_effects(frame.rgb, effects), depth=depth, K=np.asarray(camera.K),
+                               visible_masks=visible, amodal_masks=amodal, instance_ids=ids,
                                categories=[scene.objects[k].category for k in instances],
-                               meta=_meta(config, task, scene, view, instances, counts), depth_scale=scale,
+                               meta=_meta(config, task, scene, view, instances, counts, effects), depth_scale=scale,
                                key=f"s{task['scene']:06d}_v{view}"), split))
         return iter(out)
     finally:
@@ -243,13 +268,14 @@ def scene_samples(config: GenerateConfig, task: dict, timer: Timer | None = None
 
 
 def _meta(config: GenerateConfig, task: dict, scene: Scene, view: int, instances: list[int],
-          counts: np.ndarray) -> dict:
+          counts: np.ndarray, effects: dict | None) -> dict:
     """The provenance of one view (see the module docstring)."""
     return {"generator": "amodal generate", "datagen_version": DATAGEN_VERSION,
             "scene_index": task["scene"], "scene_seed": task["seed"], "view": view, "scene": scene.to_dict(),
             "camera": asdict(scene.cameras[view]), "light": asdict(scene.lights[view]),
+            "view_geometry": view_geometry(scene.cameras[view], scene.setup.floor),
             "instance_objects": instances, "objects_in_view": [int(k) for k in np.flatnonzero(counts)],
-            "depth_noise": config.depth_noise,
+            "rgb_effects": effects, "depth_noise": config.depth_noise,
             "counters": {"small_objects": int(((counts > 0) & (counts < config.min_visible_px)).sum())}}
 
 
@@ -272,6 +298,15 @@ def rebuild_world(meta: dict, client: int, library: Library, *, foam: bool = Tru
         if foam_visuals:
             add_foam(world, scene.foam, bodies=foam_bodies)
     return scene, world
+
+
+def render_recorded(meta: dict, client: int, library: Library) -> Frame:
+    """A generated sample's view drawn again by the PyBullet renderer in its scene rebuilt from
+    ``meta`` (:func:`rebuild_world`), with the recorded RGB effects: the sample's RGB exactly,
+    its depth as rendered (before any depth noise)."""
+    _, world = rebuild_world(meta, client, library)
+    frame = PyBulletRenderer(world).render(Camera(**meta["camera"]), Light.from_dict(meta["light"]))
+    return Frame(rgb=apply_effects(frame.rgb, meta.get("rgb_effects")), depth=frame.depth, labels=frame.labels)
 
 
 def _describe(task: dict) -> str:

@@ -49,6 +49,48 @@ class SceneObject:
     mass: float = 0.2
     color_name: str | None = None
     instance_pool: str | None = None  # "seen" / "unseen" when drawn from a pool, None: from every mesh
+    texture: str | None = None  # a procedural object texture (datagen.object_textures); None: plain colour
+    material: dict | None = None  # {"roughness", "specular", "metallic"} in 0..1; None: the renderers' defaults
+
+
+@dataclass
+class Backdrop:
+    """One unlabelled background box (far furniture or objects): ``centre`` and ``half`` extents
+    in metres, turned by ``yaw`` radians about z, in ``color`` with an optional ``texture``."""
+
+    centre: list[float]
+    half: list[float]
+    yaw: float
+    color: list[float]
+    texture: str | None = None
+
+
+@dataclass
+class Room:
+    """A finite table standing on a floor in a room; its top is the support's surface (z = 0).
+
+    ``table``: ``[length x, width y, top thickness, height]`` in metres, centred on the world
+    origin; the floor lies at ``-height``; ``walls``: distances of the four walls from the origin
+    ``[-x, +x, -y, +y]`` and ``wall_height`` above the floor; each surface has a procedural
+    texture (:mod:`datagen.textures`) and a colour multiplied into it; ``backdrops``: the
+    unlabelled far boxes. Visual only: physics keeps its infinite plane at z = 0.
+    """
+
+    table: list[float]
+    table_texture: str
+    table_color: list[float]
+    floor_texture: str
+    floor_color: list[float]
+    walls: list[float]
+    wall_height: float
+    wall_texture: str
+    wall_color: list[float]
+    backdrops: list[Backdrop] = field(default_factory=list)
+
+    @classmethod
+    def from_dict(cls, d: dict) -> "Room":
+        """The room of ``asdict`` output."""
+        return cls(**{**d, "backdrops": [Backdrop(**b) for b in d.get("backdrops", [])]})
 
 
 @dataclass
@@ -56,7 +98,8 @@ class Setup:
     """The support: ``tabletop`` (a textured plane) or ``bin`` (a tray on the plane).
 
     ``bin_size`` is ``[inner length x, inner width y, wall height, wall thickness]`` (bin only);
-    ``texture`` names a procedural texture of :mod:`datagen.textures`.
+    ``texture`` names a procedural texture of :mod:`datagen.textures`; ``room``: the finite table,
+    floor, walls and background around it (None: provenance made before rooms, a 3 x 3 m plane).
     """
 
     kind: str
@@ -64,6 +107,13 @@ class Setup:
     plane_color: list[float]
     bin_size: list[float] | None = None
     bin_color: list[float] | None = None
+    room: Room | None = None
+
+    @classmethod
+    def from_dict(cls, d: dict) -> "Setup":
+        """The set-up of ``asdict`` output (with or without a room)."""
+        room = d.get("room")
+        return cls(**{**d, "room": None if room is None else Room.from_dict(room)})
 
     @property
     def floor(self) -> float:
@@ -139,6 +189,8 @@ class Light:
     small sun casts sharp shadows, a broad one, like a cloud-covered sky, soft ones); and the
     sky's diffuse light, ``sky_irradiance`` (W/m^2 on a surface facing up). Irradiances are on
     the renderers' fixed exposure, where ``REFERENCE_IRRADIANCE`` lights a white surface fully.
+    ``temperature``: the colour temperature (K) ``color`` was made from
+    (:func:`datagen.colour_temperature.kelvin_to_rgb`); None: a colour drawn directly (older provenance).
     """
 
     direction: list[float]
@@ -146,6 +198,7 @@ class Light:
     irradiance: float
     sky_irradiance: float
     angle: float
+    temperature: float | None = None
 
     @classmethod
     def from_dict(cls, d: dict) -> "Light":
@@ -184,6 +237,6 @@ class Scene:
         if d.get("foam") is not None:
             names = {f.name for f in fields(Foam)} - DERIVED
             foam = Foam(**{"placement": 1} | {k: v for k, v in d["foam"].items() if k in names})
-        return cls(setup=Setup(**d["setup"]), objects=[SceneObject(**o) for o in d["objects"]], foam=foam,
+        return cls(setup=Setup.from_dict(d["setup"]), objects=[SceneObject(**o) for o in d["objects"]], foam=foam,
                    cameras=[Camera(**c) for c in d.get("cameras", [])],
                    lights=[Light.from_dict(lt) for lt in d.get("lights", [])])

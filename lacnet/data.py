@@ -14,6 +14,12 @@ Normalisation (docs/MODEL.md, departure 3), the same for every dataset:
   the window [DEPTH_NEAR, DEPTH_FAR] = [0.25, 1.5] m (the UOAIS-Sim and OSD training windows)
   and mapped linearly to [-1, 1].
 
+Training augmentation (``augment``): the visible-mask perturbation of ``lacnet.augment`` and, when
+given, the image-level ops of ``lacnet.image_augment``: the box jittered (``crop_jitter``) before the
+window is taken, the photometric ops on the window of RGB and depth at the image's resolution
+before the crop is resized and normalised (depth holes they make are inpainted as above, like a
+real sensor's). Targets are the crops of the same window, unaugmented.
+
 An item of :class:`InstanceCrops` (S = size) is a dict:
 ``rgb`` (3,S,S) float32, ``depth`` (1,S,S) float32, ``visible`` (1,S,S) float32 {0,1} (the model
 input, augmented when ``augment``), ``visible_target`` and ``amodal_target`` (1,S,S) float32
@@ -37,6 +43,7 @@ from manifests.errors import InputError
 from manifests.progress import progress
 from lacnet.augment import augment_visible
 from lacnet.crop_box import check_crop_box
+from lacnet.image_augment import ImageAugment, augment_rgbd, jitter_box
 
 IMAGENET_MEAN = np.array([0.485, 0.456, 0.406], dtype=np.float32)
 IMAGENET_STD = np.array([0.229, 0.224, 0.225], dtype=np.float32)
@@ -104,20 +111,24 @@ class InstanceCrops(Dataset):
     """One item per usable instance of a manifest split (see the module docstring for items).
 
     Instances with an empty visible or amodal mask are left out (they have no crop to learn
-    from; the count is logged). ``set_epoch`` makes the augmentation of item i a function of
-    (seed, epoch, i) only, so any worker count and any resume point gives the same tensors.
+    from; the count is logged). ``augment`` (training) perturbs the fed visible mask and applies
+    ``image_augment`` and ``crop_jitter`` (module docstring). ``set_epoch`` makes the augmentation
+    of item i a function of (seed, epoch, i) only, so any worker count and any resume point gives
+    the same tensors.
     The last decoded image is kept per process: iterated image-grouped (``ImageGroupedSampler``)
     each image is decoded once per epoch however many instances it has; with DataLoader workers,
     which take whole batches in turn, an image split across two batches may be decoded twice.
     """
 
     def __init__(self, manifest: str | Path, split: str | None, size: int = 256,
-                 crop_box: str = "visible", augment: bool = True, seed: int = 0) -> None:
+                 crop_box: str = "visible", augment: bool = True, seed: int = 0,
+                 image_augment: ImageAugment | None = None, crop_jitter: float = 0.0) -> None:
         check_crop_box(crop_box)
         if size <= 0 or size % 16:
             raise InputError(f"crop size {size}: must be a positive multiple of 16")
         self.images = manifests.load(manifest, split)
         self.size, self.crop_box, self.augment, self.seed = size, crop_box, augment, seed
+        self.image_augment, self.crop_jitter = image_augment or ImageAugment(), crop_jitter
         self.epoch = 0
         self.reads = 0
         self._cached: tuple[int, manifests.Sample] | None = None
@@ -160,14 +171,20 @@ class InstanceCrops(Dataset):
     def __getitem__(self, item: int) -> dict:
         image, k = (int(v) for v in self.index[item])
         s = self.sample(image)
-        window = crop_window(instance_boxes(s, self.crop_box)[k], s.height, s.width)
-        visible = resize_mask(s.visible_masks[k], window, self.size)
-        fed = visible
+        box, key = instance_boxes(s, self.crop_box)[k], (self.seed, self.epoch, item)
         if self.augment:
-            fed = augment_visible(visible, np.random.default_rng((self.seed, self.epoch, item)))
+            box = jitter_box(box, self.crop_jitter, key)
+        window = crop_window(box, s.height, s.width)
+        visible = resize_mask(s.visible_masks[k], window, self.size)
+        fed, rgb, depth, window_in = visible, s.rgb, s.depth, window
+        if self.augment:
+            fed = augment_visible(visible, np.random.default_rng(key))
+            x0, y0, x1, y1 = window
+            rgb, depth = augment_rgbd(rgb[y0:y1, x0:x1], depth[y0:y1, x0:x1], self.image_augment, key)
+            window_in = (0, 0, x1 - x0, y1 - y0)
         return {
-            "rgb": torch.from_numpy(normalise_rgb(s.rgb, window, self.size)),
-            "depth": torch.from_numpy(normalise_depth(s.depth, window, self.size)),
+            "rgb": torch.from_numpy(normalise_rgb(rgb, window_in, self.size)),
+            "depth": torch.from_numpy(normalise_depth(depth, window_in, self.size)),
             "visible": torch.from_numpy(fed[None].astype(np.float32)),
             "visible_target": torch.from_numpy(visible[None].astype(np.float32)),
             "amodal_target": torch.from_numpy(

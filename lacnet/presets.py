@@ -1,8 +1,9 @@
 """Named training presets: the paper's schedule and a small one that trains on two CPU cores."""
 from __future__ import annotations
 
-from dataclasses import asdict, dataclass
+from dataclasses import asdict, dataclass, field
 
+from lacnet.image_augment import KINECT_LIKE, ImageAugment
 from manifests.errors import InputError
 
 # the architectures the model offers (``lacnet.model.BACKBONES``), named here without torch for the CLI
@@ -11,10 +12,16 @@ LAYER4_STRIDES = (1, 2)
 
 
 @dataclass
-class Schedule:
-    """Model size, the options beyond the paper, and the optimisation schedule; ``batch_size``
-    is the global batch (all ranks). A preset names one; ``lacnet.train.TrainConfig`` extends it
-    with the run's own settings.
+class Schedule(ImageAugment):
+    """Model size, the options beyond the paper, the training augmentation and the optimisation
+    schedule; ``batch_size`` is the global batch (all ranks). A preset names one;
+    ``lacnet.train.TrainConfig`` extends it with the run's own settings.
+
+    Training augmentation beyond the visible-mask perturbation (all off in ``paper``; on in
+    ``cpu-small``, to meet real frames): the photometric fields of
+    :class:`lacnet.image_augment.ImageAugment`, applied to each crop's window of the image, and
+    ``crop_jitter``, how far the box a crop is taken about is rescaled and moved (a fraction of its
+    extent, ``lacnet.image_augment.jitter_box``); absent in configs made before them = off.
 
     Options beyond the paper (all off in ``paper``): ``mask_scales``, ``upsample``,
     ``depth_backbone`` (the depth encoder's own architecture; ``"same"``: the paper's, the RGB
@@ -48,6 +55,7 @@ class Schedule:
     val_images: int
     log_every: int
     num_workers: int
+    crop_jitter: float = field(default=0.0, kw_only=True)
 
 
 @dataclass
@@ -71,12 +79,13 @@ PAPER = Preset(
 # 128 px in the model alone, 2.3-3.1x less through the trainer. Every option beyond the paper is
 # on; the grasp commands predict without the mirror-image average
 # (``amodal.predictors.GRASP_FLIP_AVERAGE``). docs/EXPERIMENTS.md has what each choice measured;
-# benchmarks/train.py prints the cost per crop.
+# benchmarks/train.py prints the cost per crop. It trains with the Kinect-like augmentation
+# (lacnet.image_augment.KINECT_LIKE) and crops about boxes jittered by up to 10 %, for real frames.
 CPU_SMALL = Preset(
     name="cpu-small", backbone="resnet18", size=96, mask_scales=True, upsample="bilinear", depth_backbone="resnet10",
     layer4_stride=2, loss="bce+dice", hidden_weight=2.0, union_visible=True, flip_average=True, batch_size=16,
     steps=600, lr=1e-3, betas=(0.9, 0.95), weight_decay=0.01, warmup_steps=50, checkpoint_every=100,
-    val_every=200, val_images=40, log_every=10, num_workers=1)
+    val_every=200, val_images=40, log_every=10, num_workers=1, crop_jitter=0.1, **asdict(KINECT_LIKE))
 
 PRESETS = {p.name: p for p in (PAPER, CPU_SMALL)}
 

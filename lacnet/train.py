@@ -41,6 +41,7 @@ from amodal.evaluation.metrics import instance_miou
 from amodal.evaluation.runner import instance_summary, pooled
 from lacnet import checkpoint
 from lacnet.data import ImageGroupedSampler, InstanceCrops
+from lacnet.image_augment import ImageAugment, check_jitter
 from lacnet.model import UPSAMPLES, LACNet
 from lacnet.predict import CheckpointPredictor
 from lacnet.presets import Schedule, get_preset, preset_values
@@ -189,6 +190,8 @@ def check_config(config: TrainConfig, world: int) -> int:
             raise ConfigError(name, value, f"expected one of {', '.join(allowed)}")
     if not config.hidden_weight > 0:
         raise ConfigError("hidden_weight", config.hidden_weight, "need > 0")
+    ImageAugment.of(config).check()
+    check_jitter("crop_jitter", config.crop_jitter)
     if config.batch_size % world:
         raise InputError(f"batch size {config.batch_size} is not divisible by {world} processes")
     per_rank = config.batch_size // world
@@ -288,7 +291,8 @@ class Trainer:
             manifests.load(config.val_manifest, config.val_split).close()
         self.net = DistributedDataParallel(self.model) if ranks.world > 1 else self.model
         self.crops = InstanceCrops(config.manifest, config.split, size=config.size,
-                                   crop_box=config.crop_box, augment=True, seed=config.seed)
+                                   crop_box=config.crop_box, augment=True, seed=config.seed,
+                                   image_augment=ImageAugment.of(config), crop_jitter=config.crop_jitter)
         self.sampler = ImageGroupedSampler(
             self.crops, batch_size=config.batch_size // ranks.world, num_replicas=ranks.world,
             rank=ranks.rank, seed=config.seed)

@@ -12,6 +12,7 @@ import pybullet as pb
 
 from datagen.assets import Library
 from datagen.builder import World
+from datagen.cameras import look_at
 from datagen.compose import SceneRanges, compose
 from datagen.pipeline import Timer, make_world
 from datagen.scene import Camera, Scene
@@ -33,10 +34,13 @@ BLOCK_BPY = textwrap.dedent("""
 def make_scene(client: int, cache: Path, *, objects: int = 5, width: int = 160, height: int = 120,
                views: int = 2, seed: int = 4, foam: bool = True) -> tuple[Scene, World, Library]:
     """A dropped bin scene with ``objects`` objects (paper classes and the pybullet_data duck, a
-    URDF whose base frame is not its mesh frame) under 4-6 cm of foam, or without foam."""
+    URDF whose base frame is not its mesh frame) under 4-6 cm of foam, or without foam, seen from
+    above and near, so that the objects are large and the table fills every view; on the table of a
+    room (:mod:`datagen.room`)."""
     library = Library(cache_dir=cache)
     ranges = SceneRanges(setup="bin", objects=(objects, objects), classes=CLASSES,
-                         foam_depth=(0.04, 0.06) if foam else (0.0, 0.0), width=width, height=height, views=views)
+                         foam_depth=(0.04, 0.06) if foam else (0.0, 0.0), width=width, height=height, views=views,
+                         elevation=(55.0, 90.0), distance=(0.5, 0.8), room=True)
     scene = compose(seed, ranges, library)
     return scene, make_world(scene, client, library, Timer()), library
 
@@ -49,6 +53,15 @@ def skewed(camera: Camera, aspect: float = 1.06, shift=(6.0, -4.0)) -> Camera:
     K[1, 2] += shift[1]
     return Camera(K=K.tolist(), width=camera.width, height=camera.height,
                   world_from_camera=camera.world_from_camera, near=camera.near, far=camera.far)
+
+
+def oblique(camera: Camera, elevation: float = 30.0, distance: float = 0.6, azimuth: float = 0.3) -> Camera:
+    """``camera``'s intrinsics on a low view of the origin (``elevation`` degrees, ``distance`` m,
+    ``azimuth`` radians), which sees past the table onto the room's floor and walls."""
+    e = np.radians(elevation)
+    eye = distance * np.array([np.cos(e) * np.cos(azimuth), np.cos(e) * np.sin(azimuth), np.sin(e)])
+    return Camera(K=camera.K, width=camera.width, height=camera.height,
+                  world_from_camera=look_at(eye, [0.0, 0.0, 0.0], [0.0, 0.0, 1.0]).tolist())
 
 
 def connect() -> int:

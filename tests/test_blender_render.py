@@ -1,7 +1,8 @@
 """The Blender renderer, made from the settled scene description alone (the PyBullet client is
-gone by then), against the default one on the same scene: visible masks from the object-index
-pass (mean IoU >= 0.97), planar depth within 1 mm, foam hiding what it covers, instanced foam
-identical to copied foam, determinism, and visible masks that lie inside PyBullet's silhouettes
+gone by then), against the default one on the same scene (on a room's table, one view low enough
+to see its floor and walls): visible masks from the object-index pass (mean IoU >= 0.97), planar
+depth within 1 mm, foam hiding what it covers, instanced foam identical to copied foam,
+determinism, and visible masks that lie inside PyBullet's silhouettes
 of each object drawn alone (which the generator's amodal masks are made of) but for boundary
 pixels."""
 from __future__ import annotations
@@ -13,7 +14,7 @@ from scipy import ndimage
 
 pytest.importorskip("bpy")
 
-from blender_fixtures import connect, make_scene, skewed  # noqa: E402
+from blender_fixtures import connect, make_scene, oblique, skewed  # noqa: E402
 from datagen.builder import _icosphere  # noqa: E402
 from datagen.render.base import Window  # noqa: E402
 from datagen.scene import Scene  # noqa: E402
@@ -26,13 +27,14 @@ SAMPLES = 2
 
 @pytest.fixture(scope="module")
 def rendered(tmp_path_factory):
-    """Both renderers' frames of two views (the second with non-square pixels and a moved
-    principal point), view 0 rendered again last, and each object's PyBullet silhouette in view 0.
+    """Both renderers' frames of three views (the second with non-square pixels and a moved
+    principal point, the third low, past the table's edge onto the room's floor and walls), view
+    0 rendered again last, and each object's PyBullet silhouette in view 0.
     Blender gets a copy of the settled scene's description, made after the PyBullet client is gone."""
     client = connect()
     try:
-        scene, world, library = make_scene(client, tmp_path_factory.mktemp("cache"))
-        cameras = [scene.cameras[0], skewed(scene.cameras[1])]
+        scene, world, library = make_scene(client, tmp_path_factory.mktemp("cache"), views=3)
+        cameras = [scene.cameras[0], skewed(scene.cameras[1]), oblique(scene.cameras[2])]
         reference = PyBulletRenderer(world)
         pybullet = [reference.render(c, light) for c, light in zip(cameras, scene.lights)]
         window = Window.full(cameras[0])
@@ -44,7 +46,8 @@ def rendered(tmp_path_factory):
     blender = BlenderRenderer(described, library, BlenderConfig(samples=SAMPLES))
     frames = [blender.render(c, light) for c, light in zip(cameras, described.lights)]
     again = blender.render(cameras[0], described.lights[0])
-    return {"scene": scene, "pybullet": pybullet, "blender": frames, "again": again, "alone": alone}
+    return {"scene": scene, "cameras": cameras, "pybullet": pybullet, "blender": frames, "again": again,
+            "alone": alone}
 
 
 def _ious(a: np.ndarray, b: np.ndarray, count: int) -> list[float]:
@@ -64,6 +67,11 @@ def test_frame_types_and_shapes(rendered):
     assert frame.depth.shape == (cam.height, cam.width) and frame.depth.dtype == np.float32
     assert frame.labels.shape == (cam.height, cam.width) and frame.labels.dtype == np.int32
     assert frame.rgb.std() > 5  # a lit, textured image, not a blank one
+    room = rendered["scene"].setup.room
+    assert room is not None  # the oblique view sees its floor and walls past the table's edge
+    eye = np.asarray(rendered["cameras"][2].world_from_camera)[:3, 3]
+    beyond = np.linalg.norm(eye) + np.hypot(*room.table[:2]) / 2  # farther than any point of the table top
+    assert (rendered["blender"][2].depth > beyond).mean() > 0.1
 
 
 def test_visible_masks_agree_with_pybullet(rendered):

@@ -48,7 +48,7 @@ def test_user_folder_classes(tmp_path, cache_dir):
     (tmp_path / "robot").mkdir()
     (tmp_path / "robot" / "arm.urdf").write_text("<robot name='r'/>")
     (tmp_path / "robot" / "link.obj").write_text("v 0 0 0\n")
-    (tmp_path / "pebble.obj").write_text("v 0 0 0\n")
+    (tmp_path / "pebble.obj").write_text("v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n")
     lib = Library(cache_dir, tmp_path)
     assert lib.expand(None) == ["002_can", "pebble", "robot"]
     assert lib.resolve("user/robot/arm.urdf").is_urdf
@@ -64,5 +64,5 @@ def test_bad_mesh_ids(cache_dir, mesh_id):
 
 
 def test_empty_user_folder(tmp_path, cache_dir):
-    with pytest.raises(InputError, match="no .obj or .urdf"):
+    with pytest.raises(InputError, match="no .obj, .ply or .urdf"):
         Library(cache_dir, tmp_path)

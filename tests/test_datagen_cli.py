@@ -19,8 +19,9 @@ TINY = ["--views", "1", "--width", "64", "--height", "48", "--objects-per-scene"
 
 def test_generate_smoke(tmp_path, cache_dir, capsys):
     out = tmp_path / "ds"
+    # views from above: at 64 px wide the older model's edge test takes an oblique table for depth edges
     assert main(["generate", "--out", str(out), "--scenes", "2", "--depth-noise", "realsense", "--setup", "bin",
-                 "--classes", "mug", "duck", "--cache", str(cache_dir), *TINY]) == 0
+                 "--classes", "mug", "duck", "--elevation", "55:90", "--cache", str(cache_dir), *TINY]) == 0
     assert "wrote" in capsys.readouterr().out
     ds = manifests.load(out)
     assert len(ds) == 2 and set(ds.manifest["producer"]["config"]["classes"]) == {"mug", "duck"}
@@ -52,10 +53,10 @@ def test_shard_slices_merge_into_the_whole(tmp_path, cache_dir):
 
 
 @pytest.mark.parametrize("args, message", [
-    (["--objects-per-scene", "5:2"], "--objects-per-scene: objects_per_scene=(5, 2): need 1 <= MIN <= MAX"),
+    (["--objects-per-scene", "0:2"], "--objects-per-scene: objects_per_scene=(0, 2): need 1 <= MIN <= MAX"),
     (["--classes", "unicorn"], "unknown class 'unicorn'"),
     (["--objects", "/no/such/folder"], "objects folder /no/such/folder: not a folder"),
-    (["--foam-depth", "4:1"], "--foam-depth: foam_depth=(0.04, 0.01): need 0 <= MIN <= MAX <= 0.2 m"),
+    (["--foam-depth", "1:30"], "--foam-depth: foam_depth=(0.01, 0.3): need 0 <= MIN <= MAX <= 0.2 m"),
     (["--workers", "0"], "--workers must be >= 1"),
     (["--shard", "3/2"], "--shard: shard='3/2': need slice I/N with 0 <= I < N"),
     (["--foam-cover", "0:0.5"], "--foam-cover: foam_cover=(0.0, 0.5): need 0 < MIN <= MAX <= 1"),

@@ -10,9 +10,7 @@ import pybullet as pb
 import pytest
 
 import manifests
-from datagen.pipeline import rebuild_world, run, scene_samples, tasks
-from datagen.render.pybullet_render import PyBulletRenderer
-from datagen.scene import Camera, Light
+from datagen.pipeline import render_recorded, run, scene_samples, tasks
 from datagen_fixtures import cache_dir, connect, tiny_config  # noqa: F401
 from manifests_fixtures import kill_when_paused
 
@@ -68,11 +66,10 @@ def _split_of(ds, key: str) -> str:
 
 
 def _rerender(sample, library):
-    """The sample's view rendered again in its scene rebuilt from provenance."""
+    """The sample's view rendered again in its scene rebuilt from provenance, with its RGB effects."""
     client = connect()
     try:
-        _, world = rebuild_world(sample.meta, client, library)
-        return PyBulletRenderer(world).render(Camera(**sample.meta["camera"]), Light(**sample.meta["light"]))
+        return render_recorded(sample.meta, client, library)
     finally:
         pb.disconnect(client)
 

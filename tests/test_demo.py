@@ -11,12 +11,14 @@ from amodal.cli import main
 from amodal.demo.chain import detections_file
 from benchmarks import text_targets
 from benchmarks.demo_seeds import FROZEN_RECIPE, groups, read_run, table, verdicts
+from real_fixtures import toy_frames, write_panel
 
 
 @pytest.fixture(scope="module")
 def quick_demo(tmp_path_factory):
-    out = tmp_path_factory.mktemp("quick") / "demo"
-    assert main(["demo", "--out", str(out), "--quick"]) == 0
+    root = tmp_path_factory.mktemp("quick")
+    out, panel = root / "demo", write_panel(root / "panel", toy_frames(2))
+    assert main(["demo", "--out", str(out), "--quick", "--real", str(panel)]) == 0
     return out
 
 
@@ -36,6 +38,7 @@ def test_quick_demo_writes_the_report(quick_demo):
         assert f"| {method} |" in report
         assert f"| {method} | segmenter |" in report and f"| {method} | ground truth |" in report
     assert "## From raw frames: segmenter -> LAC-Net -> grasp" in report
+    assert "## Real frames" in report and (out / "eval/real-frames.json").exists()
     assert "| grasp points | Good | Poor | Fail | Wrong object | trials |" in report
     assert (out / "segment/checkpoint.pt").exists() and (out / "segment/heldout-detections.npz").exists()
     for name in ("samples", "loss", "grasps"):
@@ -52,7 +55,7 @@ def test_the_same_job_resumes_and_another_is_refused(quick_demo, capsys):
     out = quick_demo
     saved = {p: p.stat().st_mtime_ns for p in sorted((out / "eval").glob("*.json")) + sorted((out / "grasp").glob("*.json"))}
     before = (out / "report.md").read_text()
-    assert main(["demo", "--out", str(out), "--quick"]) == 0
+    assert main(["demo", "--out", str(out), "--quick", "--real", str(out.parent / "panel")]) == 0
     assert "wrote" in capsys.readouterr().out
     assert {p: p.stat().st_mtime_ns for p in saved} == saved, "every report of the job is reused"
     settings = before.index("## Held-out evaluation")

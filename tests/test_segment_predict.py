@@ -18,14 +18,14 @@ from manifests.frame import frame_key, read_frame
 from amodal.segment.data import image_tensor
 from amodal.segment.predict import detect, load_segmenter, predict_frame, predict_manifest
 from amodal.segment.train import train
-from segment_fixtures import TINY, tiny_config, write_scenes
+from segment_fixtures import NO_AUGMENT, TINY, tiny_config, write_scenes
 
 
 @pytest.fixture(scope="module")
 def trained(tmp_path_factory):
     root = tmp_path_factory.mktemp("segpredict")
     manifest = write_scenes(root / "data", images=4)
-    return manifest, train(tiny_config(manifest, root / "run", steps=2))
+    return manifest, train(tiny_config(manifest, root / "run", steps=2, **NO_AUGMENT))
 
 
 def test_segmenter_returns_detections_of_the_image_size(trained):

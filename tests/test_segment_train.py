@@ -13,7 +13,7 @@ from amodal.segment import checkpoint
 from amodal.segment.evaluate import visible_scores
 from amodal.segment.predict import load_segmenter
 from amodal.segment.train import train
-from segment_fixtures import tiny_config, write_scenes
+from segment_fixtures import NO_AUGMENT, tiny_config, write_scenes
 
 
 @pytest.fixture(scope="module")
@@ -49,7 +49,7 @@ def test_training_writes_config_log_and_a_checkpoint_that_rebuilds(manifest, tmp
 def test_eighty_steps_learn_to_find_the_fixture_objects(manifest, tmp_path):
     scores = {}
     for steps in (1, 80):
-        path = train(tiny_config(manifest, tmp_path / str(steps), steps=steps))
+        path = train(tiny_config(manifest, tmp_path / str(steps), steps=steps, **NO_AUGMENT))
         scores[steps] = visible_scores(load_segmenter(path, score_threshold=0.0), manifest)
     assert scores[1]["f75"] == 0.0 and scores[80]["f75"] >= 15, scores
     assert scores[80]["overlap_f"] > scores[1]["overlap_f"] + 8, scores

@@ -1,4 +1,4 @@
-"""``amodal convert uoais-sim|osd-amodal|bop SRC --out DIR``: public datasets -> the unified format.
+"""``amodal convert uoais-sim|osd-amodal|bop|rgbd-folder SRC --out DIR``: public datasets -> the unified format.
 
 Conversion runs as a sharded job (``manifests.jobs``): ``--workers N`` gives identical output for
 any N, a killed run resumes when the same command is run again, and ``--on-error skip`` records
@@ -46,8 +46,8 @@ def _common(parser: argparse.ArgumentParser) -> None:
 
 
 def register(sub: argparse._SubParsersAction) -> None:
-    """Add ``convert`` and its three source formats."""
-    parser = sub.add_parser("convert", help="convert UOAIS-Sim, OSD-amodal or BOP data to the unified format",
+    """Add ``convert`` and its four source formats."""
+    parser = sub.add_parser("convert", help="convert UOAIS-Sim, OSD-amodal, BOP or real frames to the unified format",
                             description="Convert a public amodal dataset to the unified format "
                                         "(manifest.json + HDF5 shards), in parallel and resumably.")
     formats = parser.add_subparsers(dest="source_format", metavar="FORMAT", required=True)
@@ -86,11 +86,22 @@ def register(sub: argparse._SubParsersAction) -> None:
                      help="scene ids to convert (default: every scene of the split)")
     _common(bop)
     bop.set_defaults(func=run, source="bop")
+    folder = formats.add_parser("rgbd-folder", help="real RGB-D frames with visible labels (<key>_rgb/depth/label.png)",
+                                description="Convert a folder of real frames: <key>_rgb.png, <key>_depth.png (uint16), "
+                                            "<key>_label.png (0 = background, v = object v) and a JSON of per-frame K "
+                                            "and depth_scale (docs/REAL_FRAMES.md). Split test. The amodal masks are "
+                                            "unknown: they are written equal to the visible masks, with "
+                                            "meta amodal = 'unknown'; 'amodal occlude' makes known hidden parts.")
+    folder.add_argument("src", help="the folder of frames")
+    folder.add_argument("--json", default=None, metavar="FILE",
+                        help="the JSON of per-frame K and depth_scale (default: the folder's only *.json)")
+    _common(folder)
+    folder.set_defaults(func=run, source="rgbd-folder")
 
 
 def plan(args: argparse.Namespace) -> tuple[str, Callable, object, list[dict], dict]:
     """``(name, convert function, config, tasks, producer fields)`` for the chosen source format."""
-    from converters import bop, osd_amodal, uoais_sim
+    from converters import bop, osd_amodal, rgbd_folder, uoais_sim
 
     root = str(Path(args.src).resolve())
     if not Path(root).is_dir():
@@ -103,6 +114,10 @@ def plan(args: argparse.Namespace) -> tuple[str, Callable, object, list[dict], d
         config = osd_amodal.OsdConfig(root, args.intrinsics)
         return "osd-amodal", osd_amodal.convert_image, config, osd_amodal.build_tasks(config), {
             "config": asdict(config), "rules": {"max_visible_outside_amodal": osd_amodal.MAX_VISIBLE_OUTSIDE_AMODAL}}
+    if args.source == "rgbd-folder":
+        config = rgbd_folder.RgbdFolderConfig(root, args.json and str(Path(args.json).resolve()))
+        tasks = rgbd_folder.build_tasks(config)
+        return "rgbd-folder", rgbd_folder.convert_image, config, tasks, {"config": asdict(config)}
     config = bop.BopConfig(root, args.split)
     tasks = bop.build_tasks(config, args.scenes)
     return f"bop-{args.split}", bop.convert_image, config, tasks, {"config": {**asdict(config), "scenes": args.scenes}}

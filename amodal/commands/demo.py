@@ -21,6 +21,10 @@ def register(sub: argparse._SubParsersAction) -> None:
                         help="tiny sizes everywhere (a smoke test of every stage, numbers meaningless)")
     parser.add_argument("--seed", type=int, default=0, help="seed of the generated scenes (training scenes SEED, held-out SEED+1, grasp "
                              "scenes SEED+2) and of LAC-Net's initialisation and data order (default 0)")
+    parser.add_argument("--real", default=None, metavar="PANEL",
+                        help="also score the demo's segmenter and LAC-Net on a folder of real RGB-D frames with "
+                             "visible labels (the layout of 'amodal convert rgbd-folder'; docs/REAL_FRAMES.md): "
+                             "a 'Real frames' section in the report, DIR/eval/real-frames.json")
     parser.set_defaults(func=run)
 
 
@@ -28,6 +32,6 @@ def run(args: argparse.Namespace) -> int:
     from amodal.extras import require
     require("torch", "torchvision", "pybullet", "matplotlib")
     from amodal.demo import run_demo
-    report = run_demo(args.out, quick=args.quick, seed=args.seed)
+    report = run_demo(args.out, quick=args.quick, seed=args.seed, real=args.real)
     print(f"wrote {report}")
     return 0

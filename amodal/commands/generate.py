@@ -9,7 +9,7 @@ from __future__ import annotations
 import argparse
 
 from amodal.commands.options import SHARD_HELP, job_slice, on_off
-from datagen.assets import ALL, POOLS
+from datagen.assets import ALL, OBJECT_SCALES, POOLS
 
 
 def _range(kind: type):
@@ -18,6 +18,8 @@ def _range(kind: type):
             lo, hi = (kind(v) for v in text.split(":"))
         except ValueError:
             raise argparse.ArgumentTypeError(f"expected MIN:MAX (e.g. 1:15), got {text!r}") from None
+        if lo > hi:
+            raise argparse.ArgumentTypeError(f"{text}: LO must not exceed HI (give the low end first)")
         return lo, hi
     return parse
 
@@ -57,8 +59,12 @@ def register(sub: argparse._SubParsersAction) -> None:
                         "classes (duck teddy pybullet_mug blob), classes of --objects, or the groups paper, "
                         "pybullet, user (default: paper, or user when --objects is given)")
     p.add_argument("--objects", default=None, metavar="DIR",
-                   help="folder of extra OBJ/URDF models in metres (e.g. YCB); the class of a model is "
-                        "its first sub-folder below DIR, or its file name")
+                   help="folder of extra OBJ, PLY or URDF models; the class of a model is its first sub-folder "
+                        "below DIR, or its file name. Recognised layouts: YCB (DIR/002_master_chef_can/google_16k/"
+                        "textured.obj; one mesh per object, google_16k first), Google Scanned Objects (DIR/NAME/"
+                        "meshes/model.obj, texture in DIR/NAME/materials/textures), BOP (DIR/models/obj_000001.ply "
+                        "or DIR the models folder: class obj_000001, millimetres). Every mesh is checked before "
+                        "anything is written; PLY files are converted to OBJ files in the --cache folder")
     p.add_argument("--instances", choices=POOLS, default=ALL,
                    help="which object instances scenes draw from: all (default), seen (the first three "
                         "quarters of each class's meshes), unseen (the last quarter, at least one mesh of a "
@@ -94,6 +100,41 @@ def register(sub: argparse._SubParsersAction) -> None:
                    help="--renderer blender: paths per pixel (default 16)")
     p.add_argument("--denoise", action="store_true",
                    help="--renderer blender: denoise the colour image with OpenImageDenoise")
+    p.add_argument("--elevation", type=_range(float), default=(25.0, 90.0), metavar="LO:HI",
+                   help="camera elevation above the table in degrees, drawn uniformly per view, 0 < LO <= HI <= 90 "
+                        "(default 25:90: real tabletop captures look from about 27-49 degrees, 0.33-0.70 m above "
+                        "the table, bin-picking cameras from above)")
+    p.add_argument("--distance", type=_range(float), default=(0.45, 1.3), metavar="LO:HI",
+                   help="camera distance from its look-at point in metres, drawn uniformly per view, 0.1 <= LO <= HI "
+                        "<= 3.5; the look-at point is drawn uniformly over the objects' drop area (default 0.45:1.3)")
+    p.add_argument("--camera", default="d435", metavar="d435|kinect|FX,FY,CX,CY",
+                   help="intrinsics: d435 = around an Intel RealSense D435 colour stream (fx = fy = 600-625 px "
+                        "at 640 wide, principal point near the centre, drawn per view); kinect = fx = fy = 525, "
+                        "cx = 319.5, cy = 239.5 at 640x480 (OSD, OCID); both scaled to --width x --height; or "
+                        "FX,FY,CX,CY in pixels of the --width x --height image (default d435)")
+    p.add_argument("--room", type=on_off, metavar="{on,off}", default=True,
+                   help="on (default): a finite table of random size on a floor in a room with walls (beyond "
+                        "the farthest camera of --distance/--elevation and, where they can be, within its 4 m "
+                        "far plane) and unlabelled background boxes, textured from wood, parquet, laminate, "
+                        "painted wall, carpet, tile and concrete families; off: the 3 x 3 m support plane alone")
+    p.add_argument("--object-textures", type=float, default=0.6, metavar="P",
+                   help="share of the generated (parametric) objects given a procedural print texture "
+                        "(stripes, blocks, noise, dots, printed labels with lettering and a logo; several "
+                        "colours each) multiplied by their colour; the rest keep one plain colour (default "
+                        "0.6; 0 = plain colours)")
+    p.add_argument("--materials", type=on_off, metavar="{on,off}", default=True,
+                   help="on (default): per-object roughness, specular strength and 15%% metallic objects, "
+                        "recorded with each object and used by --renderer blender (the pybullet renderer has "
+                        "one highlight for all surfaces); off: none recorded, Blender draws them from the "
+                        "scene as before")
+    p.add_argument("--rgb-effects", type=on_off, metavar="{on,off}", default=True,
+                   help="on (default): after rendering, a camera's effects on the colour image, each drawn per "
+                        "image and recorded in its provenance: sensor noise, slight blur, exposure and "
+                        "white-balance shifts, JPEG compression at a random quality; off: RGB as rendered")
+    p.add_argument("--objects-scale", choices=OBJECT_SCALES, default="auto",
+                   help="unit of the --objects meshes: auto (default: mm for a BOP models folder, m otherwise), "
+                        "m (as is: YCB, Google Scanned Objects), mm (x 0.001), or fit: each object scaled "
+                        "uniformly so that its largest extent is drawn in 6-25 cm; recorded as each object's scale")
     p.add_argument("--cache", default=None, metavar="DIR",
                    help="where generated meshes and textures are kept (default $AMODAL_CACHE or ~/.cache/amodal)")
     p.set_defaults(func=run)
@@ -116,7 +157,10 @@ def run(args: argparse.Namespace) -> int:
                             objects_dir=args.objects, cache_dir=args.cache, depth_noise=args.depth_noise,
                             min_visible_px=args.min_visible_px, val_fraction=args.val_fraction,
                             shard_scenes=args.shard_scenes or GenerateConfig.shard_scenes,
-                            renderer=args.renderer, samples=args.samples, denoise=args.denoise)
+                            renderer=args.renderer, samples=args.samples, denoise=args.denoise,
+                            elevation=args.elevation, distance=args.distance, camera=args.camera,
+                            room=args.room, object_textures=args.object_textures, materials=args.materials,
+                            rgb_effects=args.rgb_effects, objects_scale=args.objects_scale)
     path = generate(config, args.out, workers=args.workers, slice_=args.shard, version=package_version())
     manifest = read_manifest(path)
     stats = manifest["stats"]

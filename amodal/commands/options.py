@@ -6,6 +6,7 @@ import logging
 import os
 from typing import Mapping
 
+from lacnet.image_augment import BLOB_AXES, EDGE_BAND, EDGE_STEP, KINECT_LIKE, WARP_CELL
 from manifests.errors import InputError
 
 log = logging.getLogger(__name__)
@@ -94,3 +95,30 @@ def settle_dataset(args: argparse.Namespace, command: str) -> None:
         args.manifest = args.manifest_option
     if args.manifest is None and args.dataset_required:
         raise InputError(f"{command} needs a dataset: {command} DATASET ... (its manifest.json or folder)")
+
+
+def add_image_augment(group: argparse._ArgumentGroup, *, off: str) -> None:
+    """The photometric training augmentation options, one per ``lacnet.image_augment.ImageAugment``
+    field (dest = the field); ``off`` names the preset that has them all off."""
+    helps = {
+        "brightness": "multiply RGB by a factor drawn in 1 +- B",
+        "contrast": "scale RGB about its mean grey by a factor drawn in 1 +- C",
+        "saturation": "scale each pixel's colour about its grey by a factor drawn in 1 +- S",
+        "hue": "turn the hue by up to H of a full turn (0..0.5)",
+        "blur": "Gaussian blur, sigma drawn in 0..BLUR pixels",
+        "rgb_noise": "Gaussian pixel noise, sigma drawn in 0..N 8-bit levels",
+        "depth_noise": "depth noise growing with distance, sigma a (z / 1 m)^2 with a drawn in MM/4..MM millimetres "
+                       "(a Kinect-type sensor: 1-4 mm at 1 m)",
+        "depth_warp": f"add a smooth random depth field (a node every {WARP_CELL} px) of sigma MM millimetres",
+        "depth_holes": f"zero the depth in random ellipses ({BLOB_AXES[0]:g}-{BLOB_AXES[1]:g} px semi-axes) "
+                       "covering up to this fraction of the image (0..1); the models inpaint them as they do a "
+                       "real sensor's holes",
+        "edge_holes": f"zero the depth on the far side of depth steps (over {EDGE_STEP * 100:g} cm, within {EDGE_BAND} "
+                      "px) in stretches drawn with this probability (0..1): a real sensor's edge shadows",
+    }
+    metavars = {"depth_noise": "MM", "depth_warp": "MM", "rgb_noise": "N", "blur": "BLUR"}
+    for name, text in helps.items():
+        group.add_argument(f"--{name.replace('_', '-')}", type=float, default=None,
+                           metavar=metavars.get(name, name[0].upper()),
+                           help=f"training only: {text}; 0 = off (default: the preset's, cpu-small "
+                                f"{getattr(KINECT_LIKE, name):g}, {off} 0)")

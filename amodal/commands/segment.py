@@ -2,9 +2,11 @@
 from __future__ import annotations
 
 import argparse
+from dataclasses import fields
 
-from amodal.commands.options import add_dataset
+from amodal.commands.options import add_dataset, add_image_augment
 from amodal.segment.presets import PRESETS, SCORE_THRESHOLD
+from lacnet.image_augment import ImageAugment
 from lacnet.presets import BACKBONE_NAMES
 
 
@@ -74,7 +76,7 @@ def add_train(commands: argparse._SubParsersAction) -> None:
                         help="validation images used each time (default: the preset's)")
     parser.add_argument("--workers", type=int, default=None, dest="num_workers",
                         help="data-loader worker processes (default: the preset's)")
-    parser.add_argument("--seed", type=int, default=0, help="seed of init, order and flips (default: 0)")
+    parser.add_argument("--seed", type=int, default=0, help="seed of init, order and augmentation (default: 0)")
     parser.add_argument("--backbone-weights", default=None, metavar="FILE",
                         help="your own torchvision ImageNet ResNet state-dict file for the backbone (its fc "
                              "layer ignored; for rgbd the depth filter starts as the mean of the RGB ones; "
@@ -87,6 +89,12 @@ def add_train(commands: argparse._SubParsersAction) -> None:
                         help="continue RUN/checkpoint.pt exactly where it stopped (same options)")
     parser.add_argument("--stop-after", type=int, default=None,
                         help="leave after this many steps (with a checkpoint); --resume continues")
+    augmentation = parser.add_argument_group("training augmentation (besides the horizontal flip)")
+    add_image_augment(augmentation, off="resnet50-fpn")
+    augmentation.add_argument("--scale-jitter", type=float, default=None, metavar="S",
+                              help="training only: scale each image and its masks by a factor drawn in 1 +- S "
+                                   "(0..0.5), cropped or padded (RGB 0, depth invalid) back to its size; 0 = off "
+                                   "(default: the preset's, cpu-small 0.25, resnet50-fpn 0)")
     parser.set_defaults(func=run_train)
 
 
@@ -123,7 +131,8 @@ def run_train(args: argparse.Namespace) -> int:
         warmup_steps=args.warmup_steps, checkpoint_every=args.checkpoint_every, log_every=args.log_every,
         val_manifest=args.val_manifest, val_split=args.val_split, val_every=args.val_every,
         val_images=args.val_images, num_workers=args.num_workers, seed=args.seed,
-        backbone_weights=args.backbone_weights, backbone_width=args.backbone_width, device=args.device)
+        backbone_weights=args.backbone_weights, backbone_width=args.backbone_width, device=args.device,
+        scale_jitter=args.scale_jitter, **{f.name: getattr(args, f.name) for f in fields(ImageAugment)})
     path = train(config, resume=args.resume, stop_after=args.stop_after)
     print(f"wrote {path}")
     return 0

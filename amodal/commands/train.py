@@ -4,7 +4,7 @@ from __future__ import annotations
 import argparse
 import dataclasses
 
-from amodal.commands.options import add_dataset, on_off
+from amodal.commands.options import add_dataset, add_image_augment, on_off
 from lacnet.crop_box import CROP_BOXES
 from lacnet.presets import BACKBONE_NAMES, LAYER4_STRIDES, PRESETS
 
@@ -65,6 +65,14 @@ def _beyond_the_paper(group: argparse._ArgumentGroup) -> None:
                             "commands leave it off unless asked; default: the preset's, off in paper)")
 
 
+def _augmentation(group: argparse._ArgumentGroup) -> None:
+    add_image_augment(group, off="paper")
+    group.add_argument("--crop-jitter", type=float, default=None, metavar="J",
+                       help="training only: rescale and move the box each crop is taken about by up to J of its "
+                            "extent (0..0.5), as about an imperfect predicted visible mask; 0 = off (default: the "
+                            "preset's, cpu-small 0.1, paper 0)")
+
+
 def _schedule(group: argparse._ArgumentGroup) -> None:
     group.add_argument("--size", type=int, default=None, help="crop side in pixels (default: preset)")
     group.add_argument("--steps", type=int, default=None, help="optimiser steps (default: preset)")
@@ -110,6 +118,7 @@ def register(sub: argparse._SubParsersAction) -> None:
                     "RUN/metrics.jsonl. Run under `torchrun --nproc-per-node N amodal train ...` "
                     "for distributed data parallel training (gloo on CPU, nccl on GPU).")
     for title, add in (("data", _data), ("model", _model), ("options beyond the paper", _beyond_the_paper),
+                       ("training augmentation (besides the visible-mask perturbation)", _augmentation),
                        ("schedule", _schedule), ("run", _run)):
         add(parser.add_argument_group(title))
     parser.set_defaults(func=run)

@@ -12,6 +12,8 @@ Output tree under ``out``::
     eval/<method>.json, grasp/<masks>.json    the reports of each stage
     segment/, eval/detected-*, grasp/target-*  the raw-frame chain (amodal.demo.chain)
     eval/lacnet-predictions/                  LAC-Net's held-out amodal masks (a dataset)
+    real/, eval/real-frames.json              with --real PANEL: the panel's frames and occluded
+                                              versions, the models' scores on them (amodal.demo.real_frames)
     browse/index.html                         the held-out scenes in the web browser, with them
     report.md, report.html, figures/*.png     the summary for people
 

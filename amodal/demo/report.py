@@ -172,15 +172,17 @@ def overlay_figure(heldout: Path, checkpoint: Path, path: Path, count: int = 3) 
 
 def write_report(out: Path, *, plan, quick: bool, seed: int, minutes: dict[str, float], heldout: Path,
                  checkpoint: Path, evals: dict[str, dict], grasps: dict[str, dict], chain: dict | None = None,
-                 browser: Path | None = None) -> Path:
+                 browser: Path | None = None, real: dict | None = None) -> Path:
     """Write ``report.md``, its figures and ``report.html`` under ``out``, linking ``browser``
     (the index of the held-out scenes' site) and the raw-frame ``chain``'s section
-    (:func:`amodal.demo.chain.run_chain`) when given; returns the markdown report's path. The
+    (:func:`amodal.demo.chain.run_chain`) and the ``real`` frames' section
+    (:func:`amodal.demo.real_frames.panel_report`) when given; returns the markdown report's path. The
     Settings section shows the ``plan``, the ``seed``, the recipe of the folder's job record, this
     host and the ``minutes`` of each stage."""
     from amodal.demo.job import JOB_NAME, host_settings, recipe_hash
     from amodal.demo.report_chain import chain_section
     from amodal.demo.report_html import write_html
+    from amodal.demo.report_real import real_section
     from amodal.evaluation import render_markdown as eval_markdown
     from amodal.grasp.runner import render_markdown as grasp_markdown
     figures = out / "figures"
@@ -199,6 +201,7 @@ def write_report(out: Path, *, plan, quick: bool, seed: int, minutes: dict[str, 
              "## Grasp replay (single-object foam scenes)", "", grasp_table(grasps),
              "## The paper's claims at this scale", "", *claims(evals, grasps, heldout_scenes, scenes_of(out / "data/grasp")), "",
              *(chain_section(evals, chain, heldout_scenes) if chain is not None else []),
+             *(real_section(real) if real is not None else []),
              "## Figures", "", "![samples](figures/samples.png)", "", "![loss](figures/loss.png)", "",
              "![grasps](figures/grasps.png)", ""]
     if browser is not None:

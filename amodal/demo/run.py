@@ -9,16 +9,20 @@ from amodal.demo.plan import FULL, FULL_CHAIN, FULL_ESTIMATE, QUICK, QUICK_CHAIN
 from amodal.demo.replays import GraspJob, replay_jobs
 from amodal.demo.report import write_report
 from amodal.demo.stages import evaluate_lacnet, generate, scene_data, train
+from amodal.demo.real_frames import check_panel, demo_panel_report
 from amodal.runtime import package_version
 from amodal.evaluation.reuse import cached, made_from
 
 
-def run_demo(out: str | Path, *, quick: bool = False, seed: int = 0) -> Path:
-    """Run every stage into ``out``; returns the path of ``report.md``."""
+def run_demo(out: str | Path, *, quick: bool = False, seed: int = 0, real: str | Path | None = None) -> Path:
+    """Run every stage into ``out``, scoring the models on the real frames of the folder ``real``
+    too when given (``amodal.demo.real_frames``); returns the path of ``report.md``."""
     from amodal.predictors import resolve
     from amodal.browse import SiteConfig, build_site
     from amodal.evaluation import GROUND_TRUTH, evaluate
     out = Path(out)
+    if real is not None:
+        check_panel(Path(real))  # before the long stages, not after them
     plan, chain_plan, estimate = (QUICK, QUICK_CHAIN, QUICK_ESTIMATE) if quick else (FULL, FULL_CHAIN, FULL_ESTIMATE)
     out.mkdir(parents=True, exist_ok=True)
     claim(out, job_record(seed=seed, quick=quick, plan=plan, chain_plan=chain_plan, version=package_version()))
@@ -46,9 +50,11 @@ def run_demo(out: str | Path, *, quick: bool = False, seed: int = 0) -> Path:
     segmenter = train_segmenter(out / "segment", train_m, chain_plan, seed=seed)
     chain = run_chain(out, heldout=heldout_m, lacnet=checkpoint, segmenter=segmenter, plan=chain_plan)
     clock.stage("[6/6] writing the report and the browser of the held-out scenes")
+    real_frames = None if real is None else demo_panel_report(out, Path(real))
     lacnet_report = out / "eval/lacnet.json" if "per_instance" in evals["lacnet"] else None
     site = build_site(SiteConfig(heldout_m, out / "browse", eval_report=lacnet_report,
                                  title="held-out scenes: LAC-Net (cpu-small)"))
     clock.done()
     return write_report(out, plan=plan, quick=quick, seed=seed, minutes=clock.minutes, heldout=heldout_m,
-                        checkpoint=checkpoint, evals=evals, grasps=grasps, chain=chain, browser=site.index)
+                        checkpoint=checkpoint, evals=evals, grasps=grasps, chain=chain, browser=site.index,
+                        real=real_frames)

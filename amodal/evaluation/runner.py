@@ -38,10 +38,12 @@ import numpy as np
 
 import manifests
 from amodal.evaluation import mask_stack, metrics
+from converters.rgbd_folder import AMODAL_UNKNOWN
 from amodal.evaluation.predictor import Predictor, predict_masks, predictor_name, predictor_record
 from amodal.evaluation.detections import (VISIBLE_GT, DetectionsFile, VisibleSource, aligned, detected_sample,
                                    ground_truth, match)
 from manifests.manifest import bucket_index, bucket_names
+from manifests.errors import InputError
 from manifests.progress import progress
 from manifests.shard import sha256_file
 
@@ -135,6 +137,9 @@ def run_images(ds: manifests.Dataset, predictor: Predictor,
     ground truth, fed to the predictor."""
     for index in progress(range(len(ds)), total=len(ds), desc="eval", unit="img"):
         sample = ds[index]
+        if sample.meta.get("amodal") == AMODAL_UNKNOWN:
+            raise InputError(f"{ds.path}: image {sample.key} has no amodal ground truth (meta amodal = "
+                             f"{AMODAL_UNKNOWN!r}); 'amodal occlude' makes a dataset whose hidden parts are known")
         detections = source(sample)
         matched = match(detections, sample)
         amodal = predict_masks(predictor, detected_sample(sample, detections, matched), detections.masks)

@@ -11,8 +11,11 @@ Target of one image (:func:`targets`), torchvision's detection format: ``boxes``
 int64 (1 + the category's index in the class list; 0 is the background), ``masks`` (N, H, W)
 uint8 {0, 1}, the visible masks. Instances whose visible mask is empty are left out.
 
-Augmentation: a horizontal flip of image and targets with probability 0.5, drawn from
-``(seed, epoch, image index)`` alone, so any worker count or a resumed run sees the same flips.
+Augmentation (training only): when given, the image-level ops of ``lacnet.image_augment`` on the
+image's RGB, depth and visible masks (scale and crop, then the photometric ops; the targets are made
+from the moved masks, and depth holes go through the inpainting above, as a real sensor's do), then
+a horizontal flip of image and targets with probability 0.5. All are drawn from
+``(seed, epoch, image index)`` alone, so any worker count or a resumed run sees the same draws.
 """
 from __future__ import annotations
 
@@ -25,6 +28,7 @@ from torch.utils.data import Dataset, Sampler
 
 import manifests
 from lacnet.data import DEPTH_FAR, DEPTH_NEAR, INPAINT_RADIUS
+from lacnet.image_augment import ImageAugment, augment_rgbd, scale_crop
 from manifests.errors import ConfigError, InputError
 from manifests.sample import mask_boxes
 from amodal.segment.model import input_channels
@@ -57,15 +61,17 @@ def class_names(ds: manifests.Dataset) -> list[str]:
     return names
 
 
-def targets(sample: manifests.Sample, classes: list[str]) -> dict[str, torch.Tensor]:
-    """The detection target of ``sample``'s non-empty visible masks (module docstring)."""
+def targets(sample: manifests.Sample, classes: list[str], masks: np.ndarray | None = None) -> dict[str, torch.Tensor]:
+    """The detection target of ``sample``'s non-empty visible masks (module docstring); ``masks``:
+    (N, H, W) bool to use instead of them, row for row (the augmented ones)."""
+    masks = sample.visible_masks if masks is None else masks
     index = {name: i + 1 for i, name in enumerate(classes)}
-    keep = np.flatnonzero(sample.visible_masks.any(axis=(1, 2)))
+    keep = np.flatnonzero(masks.any(axis=(1, 2)))
     unknown = sorted({sample.categories[k] for k in keep} - set(index))
     if unknown:
         raise InputError(f"image {sample.key}: categories {unknown} are not among the model's "
                          f"classes ({', '.join(classes)})")
-    masks = sample.visible_masks[keep]
+    masks = masks[keep]
     boxes = mask_boxes(masks).astype(np.float32).reshape(-1, 4)
     boxes[:, 2:] += boxes[:, :2] + 1
     return {"boxes": torch.from_numpy(boxes),
@@ -89,17 +95,20 @@ def flips(seed: int, epoch: int, index: int) -> bool:
 class VisibleInstances(Dataset):
     """``ds[i]`` = (image tensor, target) of image i of a manifest split (module docstring);
     ``classes`` default to the manifest's categories. Hand it to a DataLoader with
-    :func:`collate`; call ``set_epoch`` before each epoch's loader is made."""
+    :func:`collate`; call ``set_epoch`` before each epoch's loader is made. ``augment`` (training):
+    flip, and apply ``image_augment`` and ``scale_jitter`` (module docstring)."""
 
     def __init__(self, manifest: str | Path, split: str | None, *, input: str = "rgbd",
-                 classes: list[str] | None = None, augment: bool = False, seed: int = 0) -> None:
+                 classes: list[str] | None = None, augment: bool = False, seed: int = 0,
+                 image_augment: ImageAugment | None = None, scale_jitter: float = 0.0) -> None:
         input_channels(input)
         self.images = manifests.load(manifest, split)
         self.classes = list(classes) if classes is not None else class_names(self.images)
         self.input, self.augment, self.seed, self.epoch = input, augment, seed, 0
+        self.image_augment, self.scale_jitter = image_augment or ImageAugment(), scale_jitter
 
     def set_epoch(self, epoch: int) -> None:
-        """Draw the flips of ``epoch`` from now on."""
+        """Draw the augmentation of ``epoch`` from now on."""
         self.epoch = epoch
 
     def __len__(self) -> int:
@@ -107,7 +116,12 @@ class VisibleInstances(Dataset):
 
     def __getitem__(self, index: int) -> tuple[torch.Tensor, dict[str, torch.Tensor]]:
         sample = self.images[index]
-        image, target = image_tensor(sample.rgb, sample.depth, self.input), targets(sample, self.classes)
+        rgb, depth, masks = sample.rgb, sample.depth, sample.visible_masks
+        if self.augment:
+            key = (self.seed, self.epoch, index)
+            rgb, depth, masks = scale_crop(rgb, depth, masks, self.scale_jitter, key)
+            rgb, depth = augment_rgbd(rgb, depth, self.image_augment, key)
+        image, target = image_tensor(rgb, depth, self.input), targets(sample, self.classes, masks)
         if self.augment and flips(self.seed, self.epoch, index):
             image, target = flip(image, target)
         return image, target

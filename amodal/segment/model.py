@@ -61,8 +61,9 @@ def input_stats(input: str) -> tuple[list[float], list[float]]:
 
 
 def schedule_of(config: dict) -> Schedule:
-    """The :class:`Schedule` fields of a config dict (a checkpoint's, say) as a Schedule."""
-    return Schedule(**{f.name: config[f.name] for f in fields(Schedule)})
+    """The :class:`Schedule` fields of a config dict (a checkpoint's, say) as a Schedule; a field
+    with a default that the dict lacks (made before the field) takes its default."""
+    return Schedule(**{f.name: config[f.name] for f in fields(Schedule) if f.name in config})
 
 
 def widen_stem(conv: nn.Conv2d, pretrained: bool) -> nn.Conv2d:

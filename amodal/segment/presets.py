@@ -2,14 +2,15 @@
 ResNet-18-FPN one that trains on two CPU cores."""
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import asdict, dataclass, field
 
+from lacnet.image_augment import KINECT_LIKE, ImageAugment
 from manifests.errors import InputError
 
 
 @dataclass
-class Schedule:
-    """Model size and the optimisation schedule; a preset names one and
+class Schedule(ImageAugment):
+    """Model size, the training augmentation and the optimisation schedule; a preset names one and
     ``amodal.segment.train.TrainConfig`` extends it with the run's own settings.
 
     Model (``amodal.segment.model.build_model``): ``backbone`` a torchvision ResNet with
@@ -28,6 +29,11 @@ per category). ``min_size`` / ``max_size``: images are resized
     Optimisation: AdamW with ``lr``, ``weight_decay``; linear warm-up over ``warmup_steps``
     then linear decay to 0 at ``steps``; gradients clipped to norm ``grad_clip``;
     ``batch_size`` images per step.
+
+    Training augmentation beyond the horizontal flip (off in ``resnet50-fpn``; on in ``cpu-small``,
+    to meet real frames): the photometric fields of :class:`lacnet.image_augment.ImageAugment` and
+    ``scale_jitter`` s, each image and its masks scaled by a factor in 1 +- s and cropped or padded
+    back to its size (``lacnet.image_augment.scale_crop``); absent in configs made before them = off.
     """
 
     backbone: str
@@ -57,6 +63,7 @@ per category). ``min_size`` / ``max_size``: images are resized
     val_every: int
     val_images: int
     num_workers: int
+    scale_jitter: float = field(default=0.0, kw_only=True)
 
 
 @dataclass
@@ -83,13 +90,16 @@ RESNET50_FPN = Preset(
 # steps are the demo's (6.4 epochs of its 320 training images). Beside other jobs run it with
 # OMP_NUM_THREADS=1 (two OpenMP threads on busy cores are several times slower).
 # benchmarks/segment.py prints the cost per image; docs/RESULTS.md what it finds, docs/EXPERIMENTS.md how it was chosen.
+# It trains with the Kinect-like augmentation (lacnet.image_augment.KINECT_LIKE) and scales of 0.75-1.25:
+# the demo runs it on real frames.
 CPU_SMALL = Preset(
     name="cpu-small", backbone="resnet18", backbone_width=32, fpn_channels=32, anchor_sizes=(16, 32, 64, 128, 256),
     box_head_dim=256, mask_head_channels=32, shared_heads=True, min_size=192, max_size=256,
     rpn_pre_nms_train=300, rpn_post_nms_train=300, rpn_pre_nms_test=300, rpn_post_nms_test=100,
     rpn_batch_per_image=128, box_batch_per_image=128, detections_per_image=30,
     batch_size=2, steps=1_030, lr=2e-3, weight_decay=1e-4, warmup_steps=30, grad_clip=10.0,
-    checkpoint_every=100, log_every=10, val_every=1_000, val_images=24, num_workers=0)
+    checkpoint_every=100, log_every=10, val_every=1_000, val_images=24, num_workers=0, scale_jitter=0.25,
+    **asdict(KINECT_LIKE))
 
 PRESETS = {p.name: p for p in (CPU_SMALL, RESNET50_FPN)}
 

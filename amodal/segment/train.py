@@ -25,6 +25,7 @@ from torch.utils.data import DataLoader
 
 import manifests
 from lacnet.checkpoint import restore_training, rng_state
+from lacnet.image_augment import ImageAugment, check_jitter
 from lacnet.presets import preset_values
 from lacnet.train import read_log, warmup_linear
 from manifests import atomic
@@ -88,6 +89,8 @@ def check_config(config: TrainConfig) -> None:
                           f"ImageNet backbone weights need torchvision's width {STANDARD_WIDTH}")
     if len(config.anchor_sizes) != 5:
         raise ConfigError("anchor_sizes", config.anchor_sizes, "need 5 sizes (FPN levels P2..P6)")
+    ImageAugment.of(config).check()
+    check_jitter("scale_jitter", config.scale_jitter)
     input_channels(config.input)
 
 
@@ -123,7 +126,8 @@ class Trainer:
         self.cfg_dict = asdict(config)
         payload = checkpoint.load(self.ckpt_path) if resume else None
         self.data = VisibleInstances(config.manifest, config.split, input=config.input, augment=True,
-                                     seed=config.seed, classes=payload["classes"] if payload else None)
+                                     seed=config.seed, classes=payload["classes"] if payload else None,
+                                     image_augment=ImageAugment.of(config), scale_jitter=config.scale_jitter)
         self.batches = EpochBatches(len(self.data), batch_size=config.batch_size, seed=config.seed)
         if config.val_manifest:
             manifests.load(config.val_manifest, config.val_split).close()

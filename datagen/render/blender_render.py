@@ -4,6 +4,10 @@ The Blender scene is built from the settled scene description alone
 (:mod:`datagen.render.blender_scene`): each object's visual parts (:mod:`datagen.visuals`: its
 OBJ, or the meshes and primitives of its URDF) at its recorded pose, the support and the foam,
 so it sees the geometry the PyBullet renderer draws of the world built from the same description.
+An object's material is its recorded ``material`` (roughness, metallic, "Specular IOR Level"; one
+drawn from the scene's seed for provenance without it), its colour times its image: the procedural
+``texture`` through the mesh's UVs, else the texture its OBJ's MTL names (a user mesh's own
+colours, untinted), else none.
 
 Each view is rendered twice. The beauty pass (``samples`` paths per pixel, 1.5 px
 Blackman-Harris filter, optional OpenImageDenoise) gives ``Frame.rgb`` (H, W, 3) uint8 through
@@ -35,6 +39,7 @@ import cv2
 import numpy as np
 
 from datagen.assets import Library
+from datagen.object_textures import object_texture_path
 from datagen.render.base import Frame
 from datagen.render.blender_camera import blender_camera
 from datagen.scene import Camera, Light, Scene, pose_matrix
@@ -120,7 +125,10 @@ class BlenderRenderer:
         self._composite, self._beauty, self._geometry = bs.compositor()
         self._add_objects(scene, library, rng)
         bs.add_bin(scene.setup, rng)
-        bs.add_plane(scene.setup, texture_path(scene.setup.texture, library.cache_dir), rng)
+        if scene.setup.room is None:
+            bs.add_plane(scene.setup, texture_path(scene.setup.texture, library.cache_dir), rng)
+        else:
+            bs.add_room(scene.setup.room, library.cache_dir, rng)
         if scene.foam is not None and scene.foam.spheres is not None and len(scene.foam.spheres):
             bs.add_foam(scene.foam, self.config.instance_foam, rng)
         self._sun, self._sky = bs.add_lights(rng, [0.0, 0.0, scene.setup.floor])
@@ -135,6 +143,8 @@ class BlenderRenderer:
         for k, placed in enumerate(scene.objects):
             roughness = float(rng.uniform(0.15, 0.85))
             metallic = float(rng.uniform(0.6, 1.0)) if rng.random() < 0.25 else 0.0
+            looks = placed.material or {"roughness": roughness, "metallic": metallic, "specular": 0.5}
+            printed = None if placed.texture is None else object_texture_path(placed.texture, library.cache_dir)
             world_from_body = pose_matrix(placed.position, placed.orientation)
             for n, part in enumerate(asset_visuals(library.resolve(placed.mesh_id), placed.scale)):
                 if part.kind == "mesh":
@@ -142,7 +152,9 @@ class BlenderRenderer:
                     scale = np.diag([*part.size, 1.0])
                 else:
                     data, image, scale = bs.primitive_mesh(part.kind, part.size), None, np.eye(4)
-                surface = bs.Surface(placed.color or part.rgba or bs.DEFAULT_COLOR, roughness, metallic, image)
+                image = printed or image
+                color = placed.color or part.rgba or (bs.WHITE if image is not None else bs.DEFAULT_COLOR)
+                surface = bs.Surface(color, looks["roughness"], looks["metallic"], image, specular=looks["specular"])
                 name = f"object{k}_{n}"
                 obj = bs.add_object(name, data, bs.material(name, surface), k + 1)
                 obj.matrix_world = (world_from_body @ part.body_from_part @ scale).T.tolist()

@@ -2,17 +2,20 @@
 physically based materials, lights and sky. Imported only after :func:`blender_render.require_bpy`.
 
 Geometry is the same as PyBullet's: the same OBJ files at the same poses (imported with z up and
-no axis change, the way PyBullet reads them), the support plane and bin, the foam filler surface
-and the foam spheres. The spheres are one vertex cloud whose geometry-nodes modifier instances a
-single sphere mesh (PyBullet's own foam icosahedron, smooth-shaded) on every vertex, scaled by
-the vertex's ``radius`` attribute, so 10,000 spheres cost one 12-vertex mesh;
+no axis change, the way PyBullet reads them), the support plane (or the room's surfaces,
+:func:`datagen.room.room_parts`) and bin, the foam filler surface and the foam spheres. The
+spheres are one vertex cloud whose geometry-nodes modifier instances a single sphere mesh
+(PyBullet's own foam icosahedron, smooth-shaded) on every vertex, scaled by the vertex's
+``radius`` attribute, so 10,000 spheres cost one 12-vertex mesh;
 ``instance_foam=False`` realises the instances into one mesh of copies (the baseline of
 ``benchmarks/render.py``). Colours are sRGB 0..1 in the scene and converted to Blender's linear
 values. Object ``k`` gets ``pass_index = k + 1``; everything else 0.
 
 Light: a sun and a physical (Nishita) sky per view from the view's :class:`~datagen.scene.Light`
 (the sun's direction, colour, irradiance and disc angle; the sky's strength from the sky
-irradiance), plus per scene one or two area lights; every light casts shadows.
+irradiance), plus per scene up to two area lamps (so one to three lights besides the sky), each
+of a colour temperature of a room's lamps (:func:`datagen.colour_temperature.kelvin_to_rgb`);
+every light casts shadows.
 """
 from __future__ import annotations
 
@@ -27,18 +30,24 @@ import numpy as np
 
 from datagen import meshes
 from datagen.builder import FILLER_SHADE, FOAM_SHADES, PLANE_HALF, PLANE_TILES, _icosphere
-from datagen.scene import REFERENCE_IRRADIANCE, Foam, Light, Setup
+from datagen.colour_temperature import draw_kelvin, kelvin_to_rgb
+from datagen.compose import LAMP_KELVIN
+from datagen.room import room_parts
+from datagen.scene import REFERENCE_IRRADIANCE, Foam, Light, Room, Setup
+from datagen.textures import texture_path
 
 MAX_BOUNCES = 4
 SKY_STRENGTH = 0.14  # Nishita sky multiplier per REFERENCE_IRRADIANCE of the view's sky irradiance
-DEFAULT_COLOR = [0.7, 0.7, 0.7, 1.0]  # a visual part with no colour of its own
-AREA_POWER = (1.0, 4.0)  # W per area light
+DEFAULT_COLOR = [0.7, 0.7, 0.7, 1.0]  # a visual part with no colour (and no texture) of its own
+WHITE = [1.0, 1.0, 1.0, 1.0]  # a textured part with no colour of its own: the texture's colours as they are
+AREA_POWER = (0.5, 6.0)  # W per area light
 SKY_MAP = 256  # world importance map resolution
 
 
 @dataclass
 class Surface:
-    """What a material is made of: sRGB colour, an optional image multiplied in, PBR values."""
+    """What a material is made of: sRGB colour, an optional image multiplied in, PBR values
+    (``specular``: the Principled BSDF's "Specular IOR Level", 0.5 its default: a dielectric's 4 %)."""
 
     color: list[float]
     roughness: float
@@ -46,6 +55,7 @@ class Surface:
     image: "Path | bpy.types.Image | None" = None
     bump: float = 0.0
     noise: float = 0.0
+    specular: float = 0.5
 
 
 @contextmanager
@@ -115,6 +125,7 @@ def material(name: str, surface: Surface) -> "bpy.types.Material":
     bsdf = nodes["Principled BSDF"]
     bsdf.inputs["Roughness"].default_value = surface.roughness
     bsdf.inputs["Metallic"].default_value = surface.metallic
+    bsdf.inputs["Specular IOR Level"].default_value = surface.specular
     color = [*srgb_to_linear(surface.color), 1.0]
     if surface.image is None and not surface.noise:
         bsdf.inputs["Base Color"].default_value = color
@@ -219,6 +230,18 @@ def add_plane(setup: Setup, image: Path, rng: np.random.Generator) -> None:
     add_object("table", mesh, material("table", surface))
 
 
+def add_room(room: Room, cache_dir: Path, rng: np.random.Generator) -> None:
+    """The room's surfaces (:func:`datagen.room.room_parts`: the meshes and UVs PyBullet shows),
+    each its texture x colour, matte to satin, with a faint bump where textured; shadow rays pass
+    through the walls (see :mod:`datagen.room`)."""
+    for part in room_parts(room):
+        image = None if part.texture is None else texture_path(part.texture, cache_dir)
+        surface = Surface(part.color, float(rng.uniform(0.45, 0.95)), 0.0, image=image,
+                          bump=0.0 if image is None else float(rng.uniform(0.0, 0.3)))
+        mesh = numpy_mesh(part.name, part.vertices, part.faces, part.normals, part.uvs)
+        add_object(part.name, mesh, material(part.name, surface)).visible_shadow = part.shadow
+
+
 def add_bin(setup: Setup, rng: np.random.Generator) -> None:
     """The tray's five boxes (:meth:`datagen.scene.Setup.bin_boxes`) in its plastic: the bin's
     colour with a faint noise pattern; nothing for a tabletop."""
@@ -290,15 +313,15 @@ def _sphere_instancer(sphere, mat, instanced: bool) -> "bpy.types.GeometryNodeTr
 
 
 def add_lights(rng: np.random.Generator, centre) -> tuple:
-    """A sun and a physical sky (both set per view by :func:`set_light`), and one or two random
-    area lights above ``centre``; returns the sun object and the sky's background node."""
+    """A sun and a physical sky (both set per view by :func:`set_light`), and zero to two random
+    area lamps above ``centre``; returns the sun object and the sky's background node."""
     scene = bpy.context.scene
     sun = add_object("sun", bpy.data.lights.new("sun", "SUN"))
-    for k in range(int(rng.integers(1, 3))):
+    for k in range(int(rng.integers(0, 3))):
         data = bpy.data.lights.new(f"area{k}", "AREA")
         data.shape, data.size = "DISK", float(rng.uniform(0.2, 1.0))
         data.energy = float(rng.uniform(*AREA_POWER))
-        data.color = (1.0, *rng.uniform(0.85, 1.0, 2))
+        data.color = kelvin_to_rgb(draw_kelvin(rng, LAMP_KELVIN))
         lamp = add_object(f"area{k}", data)
         az, el, dist = rng.uniform(0, 2 * np.pi), rng.uniform(np.radians(40), np.radians(85)), rng.uniform(0.8, 1.8)
         away = np.array([np.cos(el) * np.cos(az), np.cos(el) * np.sin(az), np.sin(el)])

@@ -5,10 +5,13 @@ It draws the PyBullet world the shared scene builder made from the scene descrip
 the world's one :class:`~datagen.pybullet_view.PyBulletView` (camera model and depth there).
 Visible labels come from the segmentation buffer (body unique ids).
 
-Light: the TinyRenderer shades ``ambient + diffuse * max(n . l, 0)`` times the light's colour,
-plus a highlight. The scene's physical :class:`~datagen.scene.Light` maps onto it as
+Light: the TinyRenderer shades a surface's 8-bit colour by ``ambient + (diffuse * max(n . l, 0)
++ highlight) * light colour``. The scene's physical :class:`~datagen.scene.Light` maps onto it as
 ``ambient = sky_irradiance / REFERENCE_IRRADIANCE``, ``diffuse = irradiance /
-REFERENCE_IRRADIANCE``; the highlight strength is a property of surfaces, not of light, and the
+REFERENCE_IRRADIANCE`` and light colour = ``color`` (from its colour temperature): the sun or
+lamp is coloured, the sky's ambient light white (the TinyRenderer's ambient term has no colour),
+and both scale the 8-bit values directly, so a warm lamp tints a little more strongly than in
+Blender's linear light. The highlight strength is a property of surfaces, not of light, and the
 TinyRenderer applies one to all of them, so it is fixed (``SPECULAR``). Its shadow map draws only
 hard shadows: it is used for a small sun (``angle`` up to ``HARD_SHADOW_ANGLE``), whose shadows
 are sharp, and left out for a broad one, whose soft shadows it cannot draw.
