@@ -14,8 +14,10 @@ from manifests.sample import Sample
 
 
 def palette(n: int) -> np.ndarray:
-    """(n, 3) uint8 distinct RGB colours (golden-angle hues, fixed for a given n)."""
+    """(n, 3) uint8 distinct RGB colours (golden-angle hues, fixed for a given n; none for n = 0)."""
     import cv2
+    if n == 0:
+        return np.zeros((0, 3), np.uint8)
     hues = (np.arange(n) * 137.508 % 360 / 2).astype(np.uint8)
     hsv = np.stack([hues, np.full(n, 200, np.uint8), np.full(n, 255, np.uint8)], axis=1)
     return cv2.cvtColor(hsv[None], cv2.COLOR_HSV2RGB)[0]

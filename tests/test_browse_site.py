@@ -10,7 +10,7 @@ import pytest
 import manifests
 from amodal.cli import main
 from amodal.browse import SiteConfig, build_site
-from amodal.browse.pictures import mask_runs
+from amodal.browse.pictures import mask_runs, thumbnail
 from browse_fixtures import make_inputs
 from datagen_fixtures import cache_dir  # noqa: F401
 from eval_fixtures import random_sample
@@ -77,6 +77,16 @@ def test_mask_runs_paint_back_the_mask():
         painted = mask.copy() * False
         painted[y:y + h, x:x + w] = [flat[r * w:(r + 1) * w] for r in range(h)]
         assert (painted == mask).all()
+
+
+def test_an_image_without_instances_gets_its_plain_thumbnail():
+    """A generated view may see no object at all (an oblique view past the table)."""
+    sample = random_sample(2)
+    empty = manifests.Sample(rgb=sample.rgb, depth=sample.depth, K=sample.K,
+                             visible_masks=sample.visible_masks[:0], amodal_masks=sample.amodal_masks[:0],
+                             instance_ids=sample.instance_ids[:0], categories=[])
+    picture = thumbnail(empty)
+    assert picture.dtype == "uint8" and picture.shape[2] == 3 and picture.std() > 0
 
 
 def test_rebuild_redraws_only_what_changed_and_removes_what_left(inputs, tmp_path):
