@@ -8,7 +8,8 @@ pour is stopped after ``--naive-limit`` seconds of wall time, so its figures are
 its cost (and the speed-up a lower bound) when the pour did not finish.
 
 Stage times are this process's CPU time (the machine is shared, so wall time is noisy); settle =
-the foam's settling pass (foam placement 2, :mod:`datagen.settle`); write = encoding and writing
+the foam's settling pass (foam placement 2, :mod:`datagen.settle`); sensor = the depth noise model
+and the colour camera's effects (:mod:`datagen.rgb_effects`); write = encoding and writing
 the shards through ``manifests.Writer``. The depth models (``--depth-noise realsense`` and
 ``d435``) are timed apart, on the fast method's exact depth images: CPU ms per image and the share
 of pixels each leaves invalid.
@@ -36,7 +37,7 @@ from datagen.d435 import d435
 from datagen.noise import realsense
 from datagen.pipeline import GenerateConfig, Timer, scene_samples, tasks
 
-STAGES = ("physics", "foam", "settle", "render", "masks", "write")
+STAGES = ("physics", "foam", "settle", "render", "masks", "sensor", "write")
 DATASET_IMAGES = 50_000
 CORES = 2
 BUDGET_HOURS = 4.0

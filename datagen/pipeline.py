@@ -252,12 +252,14 @@ def scene_samples(config: GenerateConfig, task: dict, timer: Timer | None = None
             with timer("masks"):
                 amodal = amodal_masks(silhouettes, camera, instances, naive=config.naive) | visible
             depth, scale = frame.depth, None
-            if config.depth_noise == "realsense":
-                depth, scale = realsense(depth, np.asarray(camera.K), noise_rng), REALSENSE_DEPTH_SCALE
-            elif config.depth_noise == "d435":
-                depth, scale = d435(depth, np.asarray(camera.K), noise_rng, frame.rgb), REALSENSE_DEPTH_SCALE
-            effects = draw_effects(np.random.default_rng([task["seed"], 5, view])) if config.rgb_effects else None
-            out.append((Sample(rgb=apply_effects(frame.rgb, effects), depth=depth, K=np.asarray(camera.K),
+            with timer("sensor"):
+                if config.depth_noise == "realsense":
+                    depth, scale = realsense(depth, np.asarray(camera.K), noise_rng), REALSENSE_DEPTH_SCALE
+                elif config.depth_noise == "d435":
+                    depth, scale = d435(depth, np.asarray(camera.K), noise_rng, frame.rgb), REALSENSE_DEPTH_SCALE
+                effects = draw_effects(np.random.default_rng([task["seed"], 5, view])) if config.rgb_effects else None
+                rgb = apply_effects(frame.rgb, effects)
+            out.append((Sample(rgb=rgb, depth=depth, K=np.asarray(camera.K),
                                visible_masks=visible, amodal_masks=amodal, instance_ids=ids,
                                categories=[scene.objects[k].category for k in instances],
                                meta=_meta(config, task, scene, view, instances, counts, effects), depth_scale=scale,
