@@ -11,7 +11,7 @@ from convert_fixtures import run_cli, truncate
 from converters import rgbd_folder
 from real_fixtures import DEPTH_SCALE, label_map, toy_frames, write_panel
 
-PANEL = Path("/work/shared/real/panel")
+PANEL = Path(__file__).resolve().parents[1].parent / "shared" / "real" / "panel"
 
 
 @pytest.fixture()
