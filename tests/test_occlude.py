@@ -74,13 +74,22 @@ def test_a_shift_covers_the_asked_share_and_keeps_the_copy_inside():
 
 
 @pytest.mark.parametrize("options, words", [
-    (["--cover", "0.6:0.2"], "--cover: cover='0.6:0.2': need 0 < LO <= HI < 1 (shares of the target's visible area)"),
+    (["--cover", "0.2:1.5"], "--cover: cover='0.2:1.5': need 0 < LO <= HI < 1 (shares of the target's visible area)"),
     (["--per-object", "0"], "--per-object: per_object=0: need >= 1"),
 ])
 def test_bad_options_stop_with_one_line(frames, tmp_path, capsys, options, words):
     assert run_cli("occlude", frames, "--out", tmp_path / "occ", *options) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert err == [f"amodal: error: {words}"]
+    assert not (tmp_path / "occ").exists()
+
+
+def test_a_cover_given_high_to_low_is_refused_by_the_parser(frames, tmp_path, capsys):
+    with pytest.raises(SystemExit) as exit_:
+        run_cli("occlude", frames, "--out", tmp_path / "occ", "--cover", "0.6:0.2")
+    errors = [line for line in capsys.readouterr().err.splitlines() if "error" in line]
+    assert exit_.value.code == 2 and errors == [
+        "amodal occlude: error: argument --cover: 0.6:0.2: LO must not exceed HI (give the low end first)"]
     assert not (tmp_path / "occ").exists()
 
 

@@ -8,20 +8,8 @@ from __future__ import annotations
 
 import argparse
 
-from amodal.commands.options import SHARD_HELP, job_slice, on_off
+from amodal.commands.options import SHARD_HELP, job_slice, on_off, value_range
 from datagen.assets import ALL, OBJECT_SCALES, POOLS
-
-
-def _range(kind: type):
-    def parse(text: str) -> tuple:
-        try:
-            lo, hi = (kind(v) for v in text.split(":"))
-        except ValueError:
-            raise argparse.ArgumentTypeError(f"expected MIN:MAX (e.g. 1:15), got {text!r}") from None
-        if lo > hi:
-            raise argparse.ArgumentTypeError(f"{text}: LO must not exceed HI (give the low end first)")
-        return lo, hi
-    return parse
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -38,13 +26,13 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--views", type=int, default=5, help="images per scene, from random viewpoints (default 5)")
     p.add_argument("--setup", choices=("tabletop", "bin", "mixed"), default="mixed",
                    help="textured table plane, a tray, or either at random per scene (default mixed)")
-    p.add_argument("--objects-per-scene", type=_range(int), default=(3, 15), metavar="MIN:MAX",
+    p.add_argument("--objects-per-scene", type=value_range(int), default=(3, 15), metavar="MIN:MAX",
                    help="objects dropped per scene, drawn uniformly in MIN..MAX, at most 40 (default 3:15)")
-    p.add_argument("--foam-depth", type=_range(float), default=(0.0, 6.0), metavar="MIN:MAX",
+    p.add_argument("--foam-depth", type=value_range(float), default=(0.0, 6.0), metavar="MIN:MAX",
                    help="mean foam fill depth in CENTIMETRES, drawn uniformly per scene; the foam lies "
                         "in heaps and drifts around that mean (default 0:6; 0:0 = no foam); with "
                         "--foam-cover, how deep the foam lies over the top of the buried part")
-    p.add_argument("--foam-cover", type=_range(float), default=None, metavar="MIN:MAX",
+    p.add_argument("--foam-cover", type=value_range(float), default=None, metavar="MIN:MAX",
                    help="the LAC-Net paper's single-object set-up: instead of random heaps, a mound of foam "
                         "buries this share of the objects' footprint from one end (along their long axis), "
                         "drawn uniformly per scene, e.g. 0.3:0.7 (default: heaped foam)")
@@ -100,11 +88,11 @@ def register(sub: argparse._SubParsersAction) -> None:
                    help="--renderer blender: paths per pixel (default 16)")
     p.add_argument("--denoise", action="store_true",
                    help="--renderer blender: denoise the colour image with OpenImageDenoise")
-    p.add_argument("--elevation", type=_range(float), default=(25.0, 90.0), metavar="LO:HI",
+    p.add_argument("--elevation", type=value_range(float), default=(25.0, 90.0), metavar="LO:HI",
                    help="camera elevation above the table in degrees, drawn uniformly per view, 0 < LO <= HI <= 90 "
                         "(default 25:90: real tabletop captures look from about 27-49 degrees, 0.33-0.70 m above "
                         "the table, bin-picking cameras from above)")
-    p.add_argument("--distance", type=_range(float), default=(0.45, 1.3), metavar="LO:HI",
+    p.add_argument("--distance", type=value_range(float), default=(0.45, 1.3), metavar="LO:HI",
                    help="camera distance from its look-at point in metres, drawn uniformly per view, 0.1 <= LO <= HI "
                         "<= 3.5; the look-at point is drawn uniformly over the objects' drop area (default 0.45:1.3)")
     p.add_argument("--camera", default="d435", metavar="d435|kinect|FX,FY,CX,CY",

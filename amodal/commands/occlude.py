@@ -5,15 +5,7 @@ from __future__ import annotations
 import argparse
 
 from amodal.commands.convert import SHARD_SIZE
-from amodal.commands.options import add_dataset
-
-
-def _share_range(text: str) -> tuple[float, float]:
-    try:
-        lo, hi = (float(v) for v in text.split(":"))
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected LO:HI (e.g. 0.2:0.5), got {text!r}") from None
-    return lo, hi
+from amodal.commands.options import add_dataset, value_range
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -28,7 +20,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     add_dataset(parser, help="the frames (e.g. from 'amodal convert rgbd-folder'): manifest.json or its folder")
     parser.add_argument("--out", required=True, help="output folder of the occluded dataset; rerun the same "
                                                      "command on it to resume")
-    parser.add_argument("--cover", type=_share_range, default=(0.2, 0.5), metavar="LO:HI",
+    parser.add_argument("--cover", type=value_range(float), default=(0.2, 0.5), metavar="LO:HI",
                         help="share of the target's visible area the copy covers, drawn uniformly (default 0.2:0.5)")
     parser.add_argument("--per-object", type=int, default=1, metavar="N",
                         help="occluded versions per object (default 1)")

@@ -4,7 +4,7 @@ from __future__ import annotations
 import argparse
 import logging
 import os
-from typing import Mapping
+from typing import Callable, Mapping
 
 from lacnet.image_augment import BLOB_AXES, EDGE_BAND, EDGE_STEP, KINECT_LIKE, WARP_CELL
 from manifests.errors import InputError
@@ -53,6 +53,19 @@ def job_slice(text: str) -> tuple[int, int]:
     except ValueError:
         raise argparse.ArgumentTypeError(f"expected I/N (e.g. 0/4) or slurm, got {text!r}") from None
     return i, n
+
+
+def value_range(kind: type) -> Callable[[str], tuple]:
+    """An argparse type reading ``LO:HI`` as two ``kind`` values; HI below LO is refused."""
+    def parse(text: str) -> tuple:
+        try:
+            lo, hi = (kind(v) for v in text.split(":"))
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"expected LO:HI (e.g. 1:15), got {text!r}") from None
+        if lo > hi:
+            raise argparse.ArgumentTypeError(f"{text}: LO must not exceed HI (give the low end first)")
+        return lo, hi
+    return parse
 
 
 def on_off(text: str) -> bool:
