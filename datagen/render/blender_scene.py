@@ -28,7 +28,7 @@ from pathlib import Path
 import bpy
 import numpy as np
 
-from datagen import meshes
+from datagen import colour_names, meshes
 from datagen.builder import FILLER_SHADE, FOAM_SHADES, PLANE_HALF, PLANE_TILES, _icosphere
 from datagen.colour_temperature import draw_kelvin, kelvin_to_rgb
 from datagen.compose import LAMP_KELVIN
@@ -79,8 +79,7 @@ def quiet(fds: tuple[int, ...] = (1,)):
 
 def srgb_to_linear(color) -> list[float]:
     """sRGB 0..1 components (IEC 61966-2-1) to linear; alpha dropped."""
-    c = np.clip(np.asarray(color[:3], dtype=np.float64), 0.0, 1.0)
-    return np.where(c <= 0.04045, c / 12.92, ((c + 0.055) / 1.055) ** 2.4).tolist()
+    return colour_names.srgb_to_linear(np.clip(np.asarray(color[:3], dtype=np.float64), 0.0, 1.0)).tolist()
 
 
 def reset(threads: int) -> None:
