@@ -26,7 +26,7 @@ def main() -> None:
     for heavy in ("torch", "torchvision", "pybullet", "matplotlib"):
         if importlib.util.find_spec(heavy) is not None:
             sys.exit(f"the core install brought {heavy}")
-    from converters.source_trees import write_uoais_sim
+    from amodal.testing.source_trees import write_uoais_sim
     with tempfile.TemporaryDirectory() as tmp:
         root, out = Path(tmp) / "UOAIS-Sim", Path(tmp) / "data"
         write_uoais_sim(root)

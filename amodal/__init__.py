@@ -1,3 +1,4 @@
 """The ``amodal`` command line (``amodal.cli``, one module per subcommand in ``amodal.commands``),
 what its processes share (``amodal.runtime``), the one name -> predictor lookup
-(``amodal.predictors``, ``amodal.visible_sources``) and the demo (the package ``amodal.demo``)."""
+(``amodal.predictors``, ``amodal.visible_sources``), the raw-frame prediction
+(``amodal.frame_prediction``) and the demo (the package ``amodal.demo``)."""

@@ -1,4 +1,7 @@
-"""Entry point of the ``amodal`` command: parse, call one library function, print.
+"""Entry point of the ``amodal`` command: parse the arguments and run the chosen subcommand, which
+turns its options into library calls (names into predictors and visible sources with
+``amodal.predictors`` and ``amodal.visible_sources``) and prints what they return; bad input
+(``manifests.errors.InputError``) becomes one line on stderr and exit status 2.
 
 Each subcommand lives in ``amodal/commands/<name>.py`` with ``register(subparsers)``; those modules
 import nothing heavy (torch, pybullet, bpy) at import time, so ``amodal --help`` starts fast.
@@ -16,8 +19,8 @@ from amodal.extras import missing_extra
 from amodal.runtime import package_version, set_up_process
 from manifests.errors import ConfigError, InputError
 
-COMMANDS = ["demo", "generate", "convert", "occlude", "export", "manifest", "show", "train", "segment", "eval", "predict",
-            "grasp", "browse"]
+COMMANDS = ["demo", "generate", "convert", "occlude", "export", "manifest", "show", "train", "segment", "eval",
+            "predict", "grasp", "browse"]
 
 log = logging.getLogger("amodal")
 

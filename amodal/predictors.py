@@ -1,32 +1,76 @@
-"""The one name -> predictor lookup of the command line (``--method`` of eval, ``--masks`` of grasp).
+"""The one name -> predictor lookup (``--method`` of eval, ``--masks`` of grasp, the demo's methods).
 
-A name is a baseline of :data:`evaluation.BASELINES` (``visible``, ``convex-hull``, the ground
-truth ``gt-amodal``) or the path of a LAC-Net checkpoint file. Library functions take the
-predictor itself; only the command line (and the demo) turn names into predictors, here.
+A name is a baseline of :data:`amodal.evaluation.BASELINES` (``visible``, ``convex-hull``, the
+ground truth ``gt-amodal``) or names a predictor of a kind of :data:`PREDICTOR_KINDS` (today one:
+``lacnet``, the path of a LAC-Net checkpoint file). Library functions take the predictor itself;
+whatever starts from a name (the commands, the demo, the benchmark scripts) resolves it here, and
+the commands' ``--help`` lists the names from the same two registries (:func:`method_help`).
 """
 from __future__ import annotations
 
+from collections.abc import Callable
+from dataclasses import dataclass
 from pathlib import Path
 
 from amodal.evaluation import BASELINES, Predictor
+from amodal.evaluation.baselines import baseline_help
 from manifests.errors import InputError
+from manifests.registry import Registry
 
 # Grasp points (``amodal grasp``, the demo's replays) come from a checkpoint's masks predicted
-# without the mirror-image average, whatever the checkpoint's setting: it doubles prediction time,
-# cost the demo's raw-frame chain Good grasps and left single-object grasps alike (docs/EXPERIMENTS.md,
-# "From raw frames").
+# without the mirror-image average, whatever the checkpoint's setting; why: docs/EXPERIMENTS.md,
+# "Defaults set in code".
 GRASP_FLIP_AVERAGE = False
 
 
-def resolve(name: str, *, option: str = "--method", crop_box: str = "visible",
-            device: str = "cpu", flip_average: bool | None = None) -> Predictor:
-    """The predictor ``name`` (given to ``option``) stands for; a checkpoint runs on ``device``,
-    crops by ``crop_box`` and averages with the mirror image as ``flip_average`` says (None: as
-    its checkpoint says)."""
+@dataclass(frozen=True)
+class PredictorOptions:
+    """How a loaded model predicts: it runs on ``device``, crops each instance by ``crop_box``
+    (``lacnet.crop_box.CROP_BOXES``) and averages with the mirror image as ``flip_average`` says
+    (None: as its checkpoint says). Baselines ignore them."""
+
+    crop_box: str = "visible"
+    device: str = "cpu"
+    flip_average: bool | None = None
+
+
+@dataclass(frozen=True)
+class PredictorKind:
+    """A kind of predictor named by something other than a baseline's name: ``what`` such a name
+    is (help and messages: ``an existing LAC-Net checkpoint file``), whether a name ``matches`` the
+    kind, and ``load(name, options)``, the predictor it names."""
+
+    what: str
+    matches: Callable[[str], bool]
+    load: Callable[[str, PredictorOptions], Predictor]
+
+
+def _lacnet(name: str, options: PredictorOptions) -> Predictor:
+    """The LAC-Net checkpoint file ``name`` as a predictor."""
+    from lacnet.predict import load_predictor
+    return load_predictor(name, crop_box=options.crop_box, device=options.device, flip_average=options.flip_average)
+
+
+PREDICTOR_KINDS: Registry[PredictorKind] = Registry("predictor kind")
+PREDICTOR_KINDS.register("lacnet", PredictorKind("an existing LAC-Net checkpoint file",
+                                                 lambda name: Path(name).is_file(), _lacnet))
+
+
+def method_help() -> str:
+    """The names :func:`resolve` takes, in words, for ``--help``: every predictor kind, then every
+    baseline with its description."""
+    kinds = ", ".join(kind.what for _, kind in PREDICTOR_KINDS.items())
+    return f"{kinds}, or a baseline: {', '.join(baseline_help(name) for name in BASELINES)}"
+
+
+def resolve(name: str, *, option: str = "--method", crop_box: str = PredictorOptions.crop_box,
+            device: str = PredictorOptions.device, flip_average: bool | None = None) -> Predictor:
+    """The predictor ``name`` (given to ``option``) stands for: a baseline, else the first
+    predictor kind it matches, loaded with these options (:class:`PredictorOptions`)."""
     if name in BASELINES:
         return BASELINES[name]
-    if not Path(name).is_file():
-        raise InputError(f"{option} {name!r}: neither a baseline ({', '.join(BASELINES)}) nor an existing "
-                         f"checkpoint file")
-    from lacnet.predict import load_predictor
-    return load_predictor(name, crop_box=crop_box, device=device, flip_average=flip_average)
+    for _, kind in PREDICTOR_KINDS.items():
+        if kind.matches(name):
+            return kind.load(name, PredictorOptions(crop_box=crop_box, device=device, flip_average=flip_average))
+    kinds = " nor ".join(kind.what for _, kind in PREDICTOR_KINDS.items())
+    raise InputError(f"{option} {name!r}: neither a baseline ({', '.join(BASELINES)}) nor {kinds}")

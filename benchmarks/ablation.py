@@ -34,7 +34,8 @@ from amodal.evaluation import evaluate
 from amodal.evaluation.predictor import made_by
 from lacnet.predict import load_predictor
 from lacnet.presets import CPU_SMALL, PAPER_OPTIONS
-from lacnet.train import TrainConfig, logged_steps, train
+from lacnet.train import TrainConfig, train
+from lacnet.training import logged_steps
 from manifests import atomic
 
 CPU_SMALL_OPTIONS = {name: getattr(CPU_SMALL, name) for name in PAPER_OPTIONS}

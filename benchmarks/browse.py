@@ -31,7 +31,8 @@ VIEWS = 5
 
 def dataset(folder: Path, images: int, workers: int) -> Path:
     """The generated benchmark dataset in ``folder`` (made, or resumed, when not finished)."""
-    from datagen.pipeline import GenerateConfig, run as generate  # not in the site's worker processes
+    from datagen.pipeline import GenerateConfig  # not in the site's worker processes
+    from datagen.pipeline import run as generate
     if (folder / "manifest.json").exists():
         return folder / "manifest.json"
     config = GenerateConfig(scenes=max(1, images // VIEWS), views=VIEWS, width=640, height=480, seed=7)

@@ -24,8 +24,8 @@ import h5py
 import numpy as np
 from pycocotools import mask as mask_utils
 
-from amodal.commands.convert import SHARD_SIZE
-from converters import make_job, osd_amodal, source_trees, uoais_sim
+from amodal.testing import source_trees
+from converters import CONVERTERS, make_job, osd_amodal, uoais_sim
 from manifests import codecs, jobs
 from manifests.shard import RGB_LEVEL
 from manifests.writer import ShardBuilder
@@ -74,9 +74,10 @@ def timed(fn, *args) -> tuple[object, float, float]:
 
 
 def convert(out: Path, name: str, convert_fn, config, tasks: list[dict], workers: int) -> tuple[float, float]:
-    """(wall, CPU) seconds of the whole job (tasks already listed) with ``workers`` processes."""
+    """(wall, CPU) seconds of the whole job (tasks already listed) with ``workers`` processes, at the
+    shard size of converter ``name``."""
     job = make_job(out, name=name, producer={"tool": "benchmark"}, tasks=tasks, convert=convert_fn, config=config,
-                   shard_size=SHARD_SIZE)
+                   shard_size=CONVERTERS.get(name).shard_size)
     return timed(functools.partial(jobs.run, job, workers=workers, show_progress=False))[1:]
 
 
@@ -123,12 +124,13 @@ def main() -> None:
         half = args.images // 2
         source_trees.write_osd(osd_root, tuple(f"learn{i}" for i in range(half)) +
                                    tuple(f"test{i}" for i in range(args.images - half)), SIZE, INSTANCES)
-        cases = [("UOAIS-Sim", uoais_sim, uoais_sim.UoaisSimConfig(str(uoais_root)), floor_uoais, uoais_root),
-                 ("OSD-amodal", osd_amodal, osd_amodal.OsdConfig(str(osd_root)), floor_osd, osd_root)]
-        for label, module, config, floor_fn, root in cases:
+        cases = [("UOAIS-Sim", "uoais-sim", uoais_sim, uoais_sim.UoaisSimConfig(str(uoais_root)), floor_uoais,
+                  uoais_root),
+                 ("OSD-amodal", "osd-amodal", osd_amodal, osd_amodal.OsdConfig(str(osd_root)), floor_osd, osd_root)]
+        for label, name, module, config, floor_fn, root in cases:
             tasks, *listing = timed(module.build_tasks, config)
             floor = timed(floor_fn, root, tasks)[1:]
-            one, two = [[a + b for a, b in zip(listing, convert(tmp / f"{label}-{workers}", label,
+            one, two = [[a + b for a, b in zip(listing, convert(tmp / f"{label}-{workers}", name,
                                                                 module.convert_image, config, tasks, workers))]
                         for workers in (1, 2)]
             parts = breakdown(tmp / f"{label}-b", module.convert_image, config, tasks[:args.sample])

@@ -2,10 +2,10 @@
 
 Scenes: 640x480, 15 objects, foam on (2-6 cm), 5 views per scene, set-up mixed. The fast method
 places only the foam that can be seen or touched on a rendered height field and draws each amodal
-mask in its object's window; the naive method pours and simulates every sphere of the same foam
-volume (``datagen.foam.pour_foam``) and draws each amodal mask over the full image. The naive
-pour is stopped after ``--naive-limit`` seconds of wall time, so its figures are lower bounds on
-its cost (and the speed-up a lower bound) when the pour did not finish.
+mask in its object's window; the naive method (:mod:`benchmarks.naive_generate`) pours and
+simulates every sphere of the same foam volume and draws each amodal mask over the full image.
+The naive pour is stopped after ``--naive-limit`` seconds of wall time, so its figures are lower
+bounds on its cost (and the speed-up a lower bound) when the pour did not finish.
 
 Stage times are this process's CPU time (the machine is shared, so wall time is noisy); settle =
 the foam's settling pass (foam placement 2, :mod:`datagen.settle`); sensor = the depth noise model
@@ -25,17 +25,21 @@ degrees from 0.45-1.3 m, random lights, RGB effects) with the D435 depth model, 
 from __future__ import annotations
 
 import argparse
+import functools
 import logging
 import tempfile
 import time
+from collections.abc import Callable, Iterator
 from dataclasses import replace
 
 import numpy as np
 
 import manifests
+from benchmarks.naive_generate import naive_samples
 from datagen.d435 import d435
 from datagen.noise import realsense
 from datagen.pipeline import GenerateConfig, Timer, scene_samples, tasks
+from manifests.sample import Sample
 
 STAGES = ("physics", "foam", "settle", "render", "masks", "sensor", "write")
 DATASET_IMAGES = 50_000
@@ -43,14 +47,18 @@ CORES = 2
 BUDGET_HOURS = 4.0
 
 
-def measure(config: GenerateConfig, scenes: list[dict], out_dir: str) -> tuple[Timer, int, float]:
-    """Generate ``scenes`` and write them; returns the stage timer, image count and wall seconds."""
+Produce = Callable[[dict, Timer], Iterator[tuple[Sample, str]]]
+
+
+def measure(produce: Produce, scenes: list[dict], out_dir: str) -> tuple[Timer, int, float]:
+    """Generate ``scenes`` with ``produce(task, timer)`` (a scene's ``(sample, split)`` pairs) and
+    write them; returns the stage timer, image count and wall seconds."""
     timer = Timer(clock=time.process_time)
     images = 0
     start = time.perf_counter()
     with manifests.Writer(out_dir, name="bench", producer={"tool": "benchmarks/datagen.py"}) as writer:
         for task in scenes:
-            pairs = list(scene_samples(config, task, timer))
+            pairs = list(produce(task, timer))
             with timer("write"):
                 for sample, split in pairs:
                     writer.add(sample, split)
@@ -90,8 +98,9 @@ def plain(config: GenerateConfig) -> GenerateConfig:
 def looks(config: GenerateConfig, scenes: list[dict]) -> None:
     """Print the plain and the real-looking generator's figures on ``scenes`` and their ratio."""
     with tempfile.TemporaryDirectory() as tmp:
-        before = report("plain", *measure(plain(config), scenes, f"{tmp}/plain"))
-        after = report("real-looking", *measure(replace(config, depth_noise="d435"), scenes, f"{tmp}/real"))
+        before = report("plain", *measure(functools.partial(scene_samples, plain(config)), scenes, f"{tmp}/plain"))
+        real = replace(config, depth_noise="d435")
+        after = report("real-looking", *measure(functools.partial(scene_samples, real), scenes, f"{tmp}/real"))
     print(f"real-looking vs plain: {before / after:.2f}x the images per second (CPU)")
 
 
@@ -110,10 +119,10 @@ def main() -> None:
                             objects_per_scene=(15, 15), foam_depth=(0.02, 0.06), seed=args.seed)
     work = tasks(config)
     with tempfile.TemporaryDirectory() as tmp:
-        fast = report("fast", *measure(config, work[:args.scenes], f"{tmp}/fast"))
+        fast = report("fast", *measure(functools.partial(scene_samples, config), work[:args.scenes], f"{tmp}/fast"))
         depth_models(f"{tmp}/fast")
-        naive_config = replace(config, naive=True, naive_foam_limit=args.naive_limit)
-        naive = report("naive", *measure(naive_config, work[:args.naive_scenes], f"{tmp}/naive"))
+        naive_method = functools.partial(naive_samples, config, wall_limit=args.naive_limit)
+        naive = report("naive", *measure(naive_method, work[:args.naive_scenes], f"{tmp}/naive"))
     print(f"speed-up fast vs naive: {naive / fast:.1f}x (naive pour capped at {args.naive_limit:.0f} s: a lower bound)")
     if args.looks_scenes:
         looks(config, work[:args.looks_scenes])

@@ -28,7 +28,6 @@ import json
 import statistics
 from pathlib import Path
 
-
 from amodal.demo.job import JOB_NAME, recipe_hash
 from amodal.evaluation.compare import bootstrap_difference, paired, paired_t_test, scenes_of, unit_sign_test
 

@@ -24,10 +24,10 @@ import numpy as np
 import pybullet as pb
 
 import manifests
-from datagen.assets import Library
-from datagen.pipeline import GenerateConfig, rebuild_world, run
 from amodal.grasp.kinova import KinovaArm
 from amodal.grasp.runner import ReplayConfig, replay_trial, select_trials
+from datagen.assets import Library
+from datagen.pipeline import GenerateConfig, rebuild_world, run
 
 
 class StepCounter:

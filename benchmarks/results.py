@@ -40,7 +40,8 @@ def raw_frames(folders: dict[int, Path]) -> str:
         rows.append(f"| {seed} | {v['f75']:.1f} / {v['overlap_f']:.1f} | {gt['instance']['miou_full']:.1f} / "
                     f"{gt['instance']['miou_occ']:.1f} | {found['instance']['miou_full']:.1f} / "
                     f"{found['instance']['miou_occ']:.1f} | {len(good[CHAIN]['trials'])} | "
-                    + " / ".join(str(good[s]["table"]["total"]["Good"]) for s in (CHAIN, DETECTED_VISIBLE, TRUTH)) + " |")
+                    + " / ".join(str(good[s]["table"]["total"]["Good"]) for s in (CHAIN, DETECTED_VISIBLE, TRUTH))
+                    + " |")
     return "\n".join(rows)
 
 
@@ -100,7 +101,8 @@ def page(folders: list[Path]) -> str:
 def main(argv: list[str] | None = None) -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("runs", nargs="+", type=Path, help="finished `amodal demo --out` folders")
-    parser.add_argument("--out", type=Path, default=ROOT / "docs/RESULTS.md", help="page to write (default docs/RESULTS.md)")
+    parser.add_argument("--out", type=Path, default=ROOT / "docs/RESULTS.md",
+                        help="page to write (default docs/RESULTS.md)")
     args = parser.parse_args(argv)
     atomic.write_bytes(args.out, page(args.runs).encode())
     print(f"wrote {args.out}")

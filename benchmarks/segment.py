@@ -27,27 +27,28 @@ import torch
 from torch.utils.data import DataLoader
 
 import manifests
-from benchmarks.isa import WARM_UP, measured, table_head
-from datagen.toy_scenes import write_synthetic
 from amodal.segment.data import collate
 from amodal.segment.predict import Segmenter
 from amodal.segment.presets import PRESETS
 from amodal.segment.train import TrainConfig, Trainer
+from benchmarks.isa import WARM_UP, measured, table_head
+from datagen.toy_scenes import write_synthetic
 
 
 def train_rate(manifest: Path, preset: str, batch: int, steps: int, out: Path, device: str,
                **overrides) -> tuple[float, Trainer]:
     """Images/s of ``steps`` training steps of ``preset`` (with ``overrides``), ``batch`` images a step."""
-    config = TrainConfig.from_preset(preset, manifest=str(manifest), out=str(out / f"{preset}-{device}-{len(overrides)}"),
+    config = TrainConfig.from_preset(preset, manifest=str(manifest),
+                                     out=str(out / f"{preset}-{device}-{len(overrides)}"),
                                      batch_size=batch, num_workers=0, device=device, **overrides)
     trainer = Trainer(config, resume=False)
     loaded = list(DataLoader(trainer.data, batch_sampler=trainer.batches, collate_fn=collate))
     for i in range(WARM_UP):
-        trainer.train_step(*loaded[i % len(loaded)])
+        trainer.train_step(iter([loaded[i % len(loaded)]]))
     sync(device)
     start = time.perf_counter()
     for i in range(steps):
-        trainer.train_step(*loaded[(i + WARM_UP) % len(loaded)])
+        trainer.train_step(iter([loaded[(i + WARM_UP) % len(loaded)]]))
     sync(device)
     return steps * batch / (time.perf_counter() - start), trainer
 

@@ -31,9 +31,9 @@ import subprocess
 import sys
 import tempfile
 import time
+from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Callable
 
 ROOT = Path(__file__).resolve().parents[1]
 AMODAL = [sys.executable, "-m", "amodal"]
@@ -41,7 +41,7 @@ STAGES = ("generate-foam", "generate-nofoam", "generate-blender", "convert", "tr
 CONVERT_SIZE = (640, 480)
 CONVERT_INSTANCES = 20
 GRASP_SPARE = 1.1  # single-object scenes per trial asked for: a few objects show too few pixels
-WRITE_UOAIS = ("import sys; from pathlib import Path; from converters import source_trees; "
+WRITE_UOAIS = ("import sys; from pathlib import Path; from amodal.testing import source_trees; "
                "source_trees.write_uoais_sim(Path(sys.argv[1]), {'train': int(sys.argv[2])}, "
                f"{CONVERT_SIZE}, {CONVERT_INSTANCES})")
 

@@ -24,9 +24,9 @@ import numpy as np
 from amodal.demo.chain import CHAIN, DETECTED_VISIBLE, detected_jobs
 from amodal.demo.replays import replay_jobs
 from amodal.demo.report_chain import names_target
-from benchmarks.demo_seeds import report, seeded
 from amodal.evaluation.compare import paired, scenes_of, unit_sign_test
 from amodal.grasp import ReplayConfig
+from benchmarks.demo_seeds import report, seeded
 
 SOURCES = (CHAIN, DETECTED_VISIBLE)
 HIDDEN = 0.25  # occluded rate from which a target counts as hidden

@@ -13,7 +13,7 @@ stride 1, 128 px crops: the shape ``cpu-small`` had before its narrow depth enco
 ratio of the two; and the ``paper`` preset, whose batch of 32 takes minutes per step on a CPU,
 at a smaller batch (``--paper-batch``; crops/s hardly depends on it on a CPU);
 (3) with mixed precision (bf16 autocast where the CPU has native bf16 and oneDNN may use it,
-``lacnet.train.amp_settings``; else float32 again) against float32, oneDNN free.
+``lacnet.training.amp_settings``; else float32 again) against float32, oneDNN free.
 """
 from __future__ import annotations
 
@@ -30,7 +30,8 @@ from benchmarks.isa import WARM_UP, measured, table_head
 from datagen.toy_scenes import write_synthetic
 from lacnet.data import ImageGroupedSampler, InstanceCrops
 from lacnet.presets import PRESETS
-from lacnet.train import Ranks, TrainConfig, Trainer, amp_settings
+from lacnet.train import TrainConfig, Trainer
+from lacnet.training import Ranks, amp_settings
 
 
 def loader_rate(manifest: Path, size: int, batch: int) -> float:

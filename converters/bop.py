@@ -19,13 +19,15 @@ producer config (``MASK_VISIB_NOTE``), not trusted as exact.
 """
 from __future__ import annotations
 
-from dataclasses import dataclass
+import argparse
+from dataclasses import asdict, dataclass
 from pathlib import Path
 
 import numpy as np
 
-from converters import fault_task, read_json
 from converters.images import read_color, read_depth, read_mask
+from converters.job import Plan, fault_task
+from converters.source_files import read_json
 from manifests.codecs import counts_to_depth
 from manifests.errors import InputError
 from manifests.sample import Sample, mask_areas, mask_boxes
@@ -45,6 +47,22 @@ class BopConfig:
     split: str
     mask_visib_tolerance_mm: float = MASK_VISIB_TOLERANCE_MM
     mask_visib_note: str = MASK_VISIB_NOTE
+
+
+def add_options(parser: argparse.ArgumentParser) -> None:
+    """``amodal convert bop``'s source and options."""
+    parser.add_argument("src", help="the dataset root (holds <split>/<scene_id>/)")
+    parser.add_argument("--split", required=True, help="split folder to convert, e.g. test or train_pbr")
+    parser.add_argument("--scenes", type=int, nargs="+", default=None, metavar="ID",
+                        help="scene ids to convert (default: every scene of the split)")
+
+
+def plan(root: str, options: argparse.Namespace) -> Plan:
+    """The conversion of one split of the BOP dataset at ``root`` (options of :func:`add_options`)."""
+    config = BopConfig(root, options.split)
+    tasks = build_tasks(config, options.scenes)
+    return Plan(f"bop-{options.split}", convert_image, config, tasks,
+                {"config": {**asdict(config), "scenes": options.scenes}})
 
 
 def scene_dirs(config: BopConfig, scenes: list[int] | None) -> list[Path]:
@@ -92,7 +110,8 @@ def scene_tasks(config: BopConfig, scene_dir: Path) -> list[dict]:
             tasks.append(fault_task(source, f"{scene_dir / absent[0]}.json: no entry for image {im_id}"))
             continue
         tasks.append({"split": config.split, "source": source, "scene_id": scene, "im_id": im_id,
-                      "camera": entries["scene_camera"], "gt": entries["scene_gt"], "gt_info": entries["scene_gt_info"]})
+                      "camera": entries["scene_camera"], "gt": entries["scene_gt"],
+                      "gt_info": entries["scene_gt_info"]})
     return tasks
 
 
@@ -140,7 +159,8 @@ def convert_image(config: BopConfig, task: dict) -> Sample:
             meta[name] = task["camera"][name]
     return Sample(rgb=rgb, depth=counts_to_depth(counts, scale), depth_scale=scale, K=K,
                   visible_masks=visible, amodal_masks=amodal, categories=[f"obj_{i:06d}" for i in obj_ids],
-                  visible_areas=areas["visible"], amodal_areas=areas["amodal"], meta=meta, key=f"{config.split}_{task['scene_id']:06d}_{im:06d}")
+                  visible_areas=areas["visible"], amodal_areas=areas["amodal"], meta=meta,
+                  key=f"{config.split}_{task['scene_id']:06d}_{im:06d}")
 
 
 def _disagreements(info: list, visible: np.ndarray, areas: dict, where: str) -> dict:

@@ -41,6 +41,7 @@ import numpy as np
 from scipy.signal import fftconvolve
 
 import manifests
+from converters.job import SHARD_SIZE
 from converters.rgbd_folder import AMODAL_UNKNOWN
 from manifests import jobs
 from manifests.codecs import counts_to_depth, mask_crops
@@ -197,7 +198,7 @@ def wanted_versions(config: OccludeConfig) -> int:
     return config.per_object * sum(n for n in shown if n >= 2)
 
 
-def make_job(out_dir: str | Path, config: OccludeConfig, *, producer: dict, shard_size: int = 32) -> jobs.Job:
+def make_job(out_dir: str | Path, config: OccludeConfig, *, producer: dict, shard_size: int = SHARD_SIZE) -> jobs.Job:
     """The sharded job writing the occluded dataset of ``config`` into ``out_dir``
     (``producer`` gets the config added)."""
     if shard_size < 1:

@@ -21,13 +21,15 @@ largest label, or a label without an amodal file, is bad input.
 """
 from __future__ import annotations
 
-from dataclasses import dataclass
+import argparse
+from dataclasses import asdict, dataclass
 from pathlib import Path
 
 import numpy as np
 
-from converters import fault_task, natural_key
 from converters.images import read_color, read_depth, read_label_map, read_mask
+from converters.job import Plan, fault_task
+from converters.source_files import natural_key
 from manifests.codecs import counts_to_depth
 from manifests.errors import InputError
 from manifests.sample import Sample
@@ -71,6 +73,32 @@ def _instances(folder: Path) -> tuple[dict[str, list[int]], list[dict]]:
 def split_of(name: str) -> str | None:
     """Manifest split of an image name (``learn*`` -> train, ``test*`` -> test), None otherwise."""
     return next((split for prefix, split in SPLITS if name.startswith(prefix)), None)
+
+
+def intrinsics_option(text: str) -> list[float]:
+    """``--intrinsics FX,FY,CX,CY``: four numbers, in pixels."""
+    try:
+        values = [float(v) for v in text.split(",")]
+    except ValueError:
+        values = []
+    if len(values) != 4:
+        raise argparse.ArgumentTypeError(f"expected fx,fy,cx,cy (4 numbers), got {text!r}")
+    return values
+
+
+def add_options(parser: argparse.ArgumentParser) -> None:
+    """``amodal convert osd-amodal``'s source and options."""
+    parser.add_argument("src", help="the OSD-0.2-depth/ root (image_color/, disparity/, annotation/, "
+                                    "amodal_annotation/, occlusion_annotation/)")
+    parser.add_argument("--intrinsics", type=intrinsics_option, default=None, metavar="FX,FY,CX,CY",
+                        help="camera intrinsics in pixels (not shipped with OSD); default: K unknown")
+
+
+def plan(root: str, options: argparse.Namespace) -> Plan:
+    """The conversion of the OSD-0.2-depth tree at ``root`` (options of :func:`add_options`)."""
+    config = OsdConfig(root, options.intrinsics)
+    return Plan("osd-amodal", convert_image, config, build_tasks(config), {
+        "config": asdict(config), "rules": {"max_visible_outside_amodal": MAX_VISIBLE_OUTSIDE_AMODAL}})
 
 
 def build_tasks(config: OsdConfig) -> list[dict]:

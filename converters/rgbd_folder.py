@@ -21,13 +21,15 @@ placeholders, not measurements). ``meta`` also holds ``source`` (the colour file
 """
 from __future__ import annotations
 
-from dataclasses import dataclass
+import argparse
+from dataclasses import asdict, dataclass
 from pathlib import Path
 
 import numpy as np
 
-from converters import fault_task, key_part, natural_key, read_json
 from converters.images import read_color, read_depth, read_label_map
+from converters.job import Plan, fault_task
+from converters.source_files import key_part, natural_key, read_json
 from manifests.codecs import counts_to_depth
 from manifests.errors import InputError
 from manifests.sample import Sample
@@ -55,6 +57,19 @@ class RgbdFolderConfig:
             what = "no *.json" if not found else f"{len(found)} JSON files ({', '.join(p.name for p in found)})"
             raise InputError(f"{root}: {what}; name the JSON of per-frame K and depth_scale with --json")
         return found[0]
+
+
+def add_options(parser: argparse.ArgumentParser) -> None:
+    """``amodal convert rgbd-folder``'s source and options."""
+    parser.add_argument("src", help="the folder of frames")
+    parser.add_argument("--json", default=None, metavar="FILE",
+                        help="the JSON of per-frame K and depth_scale (default: the folder's only *.json)")
+
+
+def plan(root: str, options: argparse.Namespace) -> Plan:
+    """The conversion of the folder of frames at ``root`` (options of :func:`add_options`)."""
+    config = RgbdFolderConfig(root, options.json and str(Path(options.json).resolve()))
+    return Plan("rgbd-folder", convert_image, config, build_tasks(config), {"config": asdict(config)})
 
 
 def intrinsics(entry: object, where: str) -> tuple[np.ndarray, float]:

@@ -17,14 +17,16 @@ disagreeing annotation ids under ``meta["disagreements"]``. Nothing is corrected
 """
 from __future__ import annotations
 
-from dataclasses import dataclass
+import argparse
+from dataclasses import asdict, dataclass
 from pathlib import Path, PurePosixPath
 
 import numpy as np
 from pycocotools import mask as mask_utils
 
-from converters import fault_task, key_part, read_json
 from converters.images import read_color, read_depth
+from converters.job import Plan, fault_task
+from converters.source_files import key_part, read_json
 from manifests.codecs import coco_rle, counts_to_depth, decode_coco_rles
 from manifests.errors import InputError
 from manifests.sample import Sample
@@ -49,6 +51,24 @@ class UoaisSimConfig:
 def annotation_file(split: str) -> str:
     """Path of a split's annotation JSON relative to the root."""
     return f"{ANNOTATIONS}/{ANNOTATION_PREFIX}{split}.json"
+
+
+def add_options(parser: argparse.ArgumentParser) -> None:
+    """``amodal convert uoais-sim``'s source and options."""
+    parser.add_argument("src", help="the UOAIS-Sim/ root (holds annotations/, train/, val/)")
+    parser.add_argument("--split", default="all",
+                        help="train, val (any split with annotations/coco_anns_uoais_sim_<split>.json) "
+                             "or all (default)")
+    parser.add_argument("--depth-scale", type=float, default=DEFAULT_DEPTH_SCALE,
+                        help="metres per depth count (default 1e-4: 0.1 mm, inferred for UOAIS-Sim); "
+                             "use the value given to 'amodal export uoais-coco' for its trees")
+
+
+def plan(root: str, options: argparse.Namespace) -> Plan:
+    """The conversion of the UOAIS-Sim tree at ``root`` (options of :func:`add_options`)."""
+    config = UoaisSimConfig(root, options.depth_scale)
+    tasks = build_tasks(config, options.split)
+    return Plan("uoais-sim", convert_image, config, tasks, {"config": {**asdict(config), "split": options.split}})
 
 
 def find_splits(root: Path, split: str) -> list[str]:
@@ -196,7 +216,8 @@ def rle_stats(amodal: list[dict], visible: list[dict]) -> dict[str, np.ndarray]:
     area = {"amodal": mask_utils.area(amodal).astype(np.int64), "visible": mask_utils.area(visible).astype(np.int64)}
     both = np.array([mask_utils.area(mask_utils.merge([a, v], intersect=True)) for a, v in zip(amodal, visible)])
     stats = {"amodal_area": area["amodal"], "visible_area": area["visible"],
-             "occluded_rate": np.where(area["amodal"] > 0, (area["amodal"] - both) / np.maximum(area["amodal"], 1), 0.0)}
+             "occluded_rate": np.where(area["amodal"] > 0, (area["amodal"] - both) / np.maximum(area["amodal"], 1),
+                                       0.0)}
     for name, rles in (("amodal", amodal), ("visible", visible)):
         boxes = mask_utils.toBbox(rles).astype(np.float64)
         boxes[area[name] > 0, 2:] -= 1  # pycocotools counts pixels: w = x_max - x_min + 1

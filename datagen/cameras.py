@@ -18,8 +18,8 @@ distance and height back from its pose. See :mod:`datagen.scene` for the OpenCV 
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass
-from typing import Sequence
 
 import numpy as np
 

@@ -20,9 +20,9 @@ from datagen.assets import ALL, FIT_EXTENT, MIXED, SEEN, UNSEEN, Library
 from datagen.cameras import ViewRange, sample_camera
 from datagen.colour_names import colour_name
 from datagen.colour_temperature import draw_kelvin, kelvin_to_rgb
+from datagen.object_textures import random_object_texture
 from datagen.room import Clearance, draw_room
 from datagen.scene import FOAM_PLACEMENT, REFERENCE_IRRADIANCE, Foam, Light, Scene, SceneObject, Setup
-from datagen.object_textures import random_object_texture
 from datagen.textures import random_texture
 
 TABLE_DROP_HALF = 0.15

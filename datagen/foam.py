@@ -16,27 +16,17 @@ touched:
    foam is thinner than a diameter they thin out at random. Below them a ``filler``
    surface (a mesh 1.5 radii under the surface wherever the foam is at least two radii deep)
    stands for the buried bulk and closes the gaps between the top spheres.
-
-The naive method (:func:`pour_foam`, the benchmark's baseline) drops every sphere of the same
-volume of foam, batch after batch, and simulates them all until they rest.
 """
 from __future__ import annotations
 
-import logging
-import time
-
 import numpy as np
-import pybullet as pb
 from scipy import ndimage
 from scipy.spatial import cKDTree
 
 from datagen.builder import World
 from datagen.foam_surface import burying_profile, grid, profile, sample_grid
-from datagen.physics import contact_threshold
 from datagen.pybullet_view import PyBulletView, view_of
 from datagen.scene import Camera, Foam
-
-log = logging.getLogger(__name__)
 
 HEIGHT_STEP = 0.0025
 HEIGHT_CAMERA = 50.0
@@ -101,7 +91,7 @@ def _sites(foam: Foam, rng: np.random.Generator) -> np.ndarray:
     unit = np.c_[(i + 0.5 * (j % 2)).ravel() * s, j.ravel() * s * np.sqrt(3) / 2]
     seeds = rng.uniform([x0, y0], [x1, y1], (max(1, int(round((x1 - x0) * (y1 - y0) / GRAIN_SIZE ** 2))), 2))
     parts, owner = [], cKDTree(seeds)
-    for g, seed in enumerate(seeds):
+    for g in range(len(seeds)):
         a = rng.uniform(0, np.pi)
         pts = (unit + rng.uniform(0, s, 2)) @ np.array([[np.cos(a), np.sin(a)], [-np.sin(a), np.cos(a)]])
         pts += [(x0 + x1) / 2, (y0 + y1) / 2]
@@ -163,65 +153,3 @@ def place_foam(foam: Foam, world: World) -> None:
     keep = on_top | under
     foam.spheres = np.c_[sites, z, radius][keep]
     foam.filler = _filler(foam, F, xs, ys)
-
-
-def pour_foam(foam: Foam, world: World, *, batch: int = 2000, max_batch_time: float = 0.5,
-              wall_limit: float | None = None) -> float:
-    """Naive baseline: drop every sphere of the foam's volume and simulate until all rest.
-
-    Spheres fall in batches of ``batch`` over the profile (more where it is higher); each batch
-    is simulated until its spheres rest or for ``max_batch_time`` simulated seconds. Stops early
-    once ``wall_limit`` seconds have passed. Fills ``foam.spheres``; returns the fraction poured.
-    """
-    if foam.cover is not None:
-        raise ValueError("the naive pour (a benchmark baseline) makes heaped foam only, not a burying mound")
-    rng = np.random.default_rng([foam.seed, 2])
-    xs, ys = grid(foam.region, PROFILE_STEP)
-    F = profile(foam, xs, ys)
-    client = world.client
-    with contact_threshold(client, 0.001):
-        return _pour(foam, world, batch, max_batch_time, wall_limit, rng, xs, ys, F)
-
-
-def _pour(foam: Foam, world: World, batch: int, max_batch_time: float, wall_limit: float | None,
-          rng: np.random.Generator, xs: np.ndarray, ys: np.ndarray, F: np.ndarray) -> float:
-    """The batches of :func:`pour_foam` (under its lowered contact breaking threshold)."""
-    client = world.client
-    mean_r = (foam.radius_min + foam.radius_max) / 2
-    cell = (xs[1] - xs[0]) * (ys[1] - ys[0])
-    total = int(F.sum() * cell * PACKING / (4 / 3 * np.pi * mean_r ** 3))
-    weights = (F / F.sum()).ravel() if F.sum() > 0 else None
-    top = max(pb.getAABB(b, physicsClientId=client)[1][2] for b in world.objects) if world.objects else foam.floor
-    start, poured = time.perf_counter(), 0
-    shapes, radii = {}, []
-    while poured < total and (wall_limit is None or time.perf_counter() - start < wall_limit):
-        n = min(batch, total - poured)
-        cells = rng.choice(F.size, size=n, p=weights)
-        x = xs[cells % len(xs)] + rng.uniform(-0.5, 0.5, n) * (xs[1] - xs[0])
-        y = ys[cells // len(xs)] + rng.uniform(-0.5, 0.5, n) * (ys[1] - ys[0])
-        z = top + 0.01 + rng.uniform(0, 0.05, n)
-        r = np.round(rng.uniform(foam.radius_min, foam.radius_max, n), 4)
-        for radius in np.unique(r):
-            if radius not in shapes:
-                shapes[radius] = (pb.createCollisionShape(pb.GEOM_SPHERE, radius=radius, physicsClientId=client),
-                                  pb.createVisualShape(pb.GEOM_SPHERE, radius=radius, rgbaColor=foam.color,
-                                                       physicsClientId=client))
-            col, vis = shapes[radius]
-            at = np.c_[x, y, z][r == radius]
-            ids = pb.createMultiBody(1e-4, col, vis, batchPositions=at.tolist(), useMaximalCoordinates=1,
-                                     physicsClientId=client)
-            world.foam_spheres += list(np.atleast_1d(ids))
-            radii += [float(radius)] * len(at)
-        poured += n
-        for _ in range(int(max_batch_time * 240) // 12):
-            for _ in range(12):
-                pb.stepSimulation(physicsClientId=client)
-            speeds = [np.linalg.norm(pb.getBaseVelocity(b, physicsClientId=client)[0]) for b in world.foam_spheres[-n:]]
-            if max(speeds) < 0.02 or (wall_limit is not None and time.perf_counter() - start > wall_limit):
-                break
-    states = [pb.getBasePositionAndOrientation(b, physicsClientId=client)[0] for b in world.foam_spheres]
-    foam.spheres = np.c_[np.asarray(states).reshape(-1, 3), radii]
-    if poured < total:
-        log.info("naive foam: stopped after %.0f s with %d of %d spheres poured", time.perf_counter() - start,
-                 poured, total)
-    return poured / max(total, 1)

@@ -1,11 +1,10 @@
 """Amodal masks: each object's silhouette as if it were alone in the scene, on the image's grid.
 
-The fast method draws each object alone (the renderer hides all other bodies) inside the window
-where its projected bounding box falls, so the cost is that of the object's own pixels; a
-silhouette that touches its window's edge inside the image is drawn again over the full image.
-The naive method (for the benchmark) draws each object alone over the full image. Both give
-identical masks; for an object that nothing occludes the amodal mask equals the visible one.
-Masks are (N, H, W) bool in the order of ``indices``.
+Each object is drawn alone (the renderer hides all other bodies) inside the window where its
+projected bounding box falls, so the cost is that of the object's own pixels; a silhouette that
+touches its window's edge inside the image is drawn again over the full image. The masks are
+those of drawing each object alone over the full image; for an object that nothing occludes the
+amodal mask equals the visible one. Masks are (N, H, W) bool in the order of ``indices``.
 """
 from __future__ import annotations
 
@@ -39,11 +38,11 @@ def _touches_inner_edge(mask: np.ndarray, window: Window, camera: Camera) -> boo
                 or (window.y1 < camera.height and mask[-1].any()))
 
 
-def amodal_masks(renderer: Silhouettes, camera: Camera, indices: list[int], *, naive: bool = False) -> np.ndarray:
-    """(N, H, W) bool amodal masks of the objects ``indices`` (``naive``: full-image renders)."""
+def amodal_masks(renderer: Silhouettes, camera: Camera, indices: list[int]) -> np.ndarray:
+    """(N, H, W) bool amodal masks of the objects ``indices``, each drawn in its own window."""
     masks = np.zeros((len(indices), camera.height, camera.width), dtype=bool)
     for n, index in enumerate(indices):
-        window = Window.full(camera) if naive else object_window(renderer, camera, index)
+        window = object_window(renderer, camera, index)
         if window is None:
             continue
         sil = renderer.silhouette(camera, index, window)

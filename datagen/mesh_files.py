@@ -433,7 +433,9 @@ def _obj_file(path: Path, cache_dir: Path) -> MeshFile:
             for n, (value, place) in enumerate(found[mtl]):
                 image = f"texture{k}_{n}{place.suffix.lower()}"
                 atomic.write_bytes(folder / image, place.read_bytes())
-                mtl_text = re.sub(rf"^([ \t]*map_Kd[ \t]+){re.escape(value)}[ \t]*$", lambda m: m.group(1) + image,
+                # re.sub calls the lambda now, in this iteration: ``image`` cannot bind late
+                mtl_text = re.sub(rf"^([ \t]*map_Kd[ \t]+){re.escape(value)}[ \t]*$",
+                                  lambda m: m.group(1) + image,  # noqa: B023
                                   mtl_text, count=1, flags=re.M | re.I)
             mtl_texts.append(mtl_text)
         atomic.write_bytes(folder / "mesh.mtl", "\n".join(mtl_texts).encode())
@@ -473,7 +475,7 @@ def user_mesh(path: str | Path, cache_dir: str | Path) -> MeshFile:
     return _user_mesh(str(path), str(cache_dir), stat.st_size, stat.st_mtime_ns)
 
 
-@functools.lru_cache(maxsize=None)
+@functools.cache
 def _user_mesh(path: str, cache_dir: str, size: int, mtime_ns: int) -> MeshFile:
     suffix = Path(path).suffix.lower()
     if suffix == ".ply":
@@ -483,7 +485,7 @@ def _user_mesh(path: str, cache_dir: str, size: int, mtime_ns: int) -> MeshFile:
     raise InputError(f"{path}: not a mesh file this library reads (use {', '.join(MESH_SUFFIXES)})")
 
 
-@functools.lru_cache(maxsize=None)
+@functools.cache
 def urdf_extent(path: str) -> tuple[float, float, float]:
     """The bounding box side lengths (x, y, z) of a URDF model as PyBullet loads it (its file's
     units; for ``--objects-scale fit``)."""

@@ -43,13 +43,13 @@ class Mesh:
     uvs: np.ndarray | None = None
     uv_faces: np.ndarray | None = None
 
-    def transformed(self, rotation: np.ndarray | None = None, translation=(0.0, 0.0, 0.0)) -> "Mesh":
+    def transformed(self, rotation: np.ndarray | None = None, translation=(0.0, 0.0, 0.0)) -> Mesh:
         """This mesh rotated by the 3x3 ``rotation`` and then moved by ``translation`` (UVs kept)."""
         r = np.eye(3) if rotation is None else np.asarray(rotation, dtype=np.float64)
         return Mesh(self.vertices @ r.T + np.asarray(translation, dtype=np.float64), self.faces,
                     self.normals @ r.T, self.uvs, self.uv_faces)
 
-    def scaled(self, factors) -> "Mesh":
+    def scaled(self, factors) -> Mesh:
         """This mesh scaled per axis (normals follow the inverse transpose; UVs, which are metric,
         by the factors' geometric mean: exact for a uniform scale)."""
         s = np.broadcast_to(np.asarray(factors, dtype=np.float64), (3,))

@@ -8,16 +8,15 @@ steps a fresh client identically for identical inputs.
 """
 from __future__ import annotations
 
+from collections.abc import Iterator
 from contextlib import contextmanager
 from dataclasses import dataclass
-from typing import Iterator
 
 import numpy as np
 import pybullet as pb
 
 from datagen.builder import World
 from datagen.scene import SceneObject
-
 
 DEFAULT_CONTACT_THRESHOLD = 0.02  # m: PyBullet's contact breaking threshold
 

@@ -6,8 +6,9 @@ sample per view, keyed ``s<scene:06d>_v<view>``, in split ``val`` for about ``va
 the scenes (chosen by the scene seed) and ``train`` otherwise.
 
 Per scene: PyBullet physics (drop, foam) settles the backend-free scene description
-(:mod:`datagen.scene`); the renderer draws that description; amodal masks are the silhouettes
-the PyBullet renderer draws of the world built from it (:mod:`datagen.masks`), united with the
+(:mod:`datagen.scene`); the renderer ``config.renderer`` names in
+:data:`~datagen.render.registry.RENDERERS` draws it; amodal masks are the silhouettes the
+PyBullet renderer draws of the world built from it (:mod:`datagen.masks`), united with the
 image's visible masks, so that amodal contains visible whichever renderer drew the image.
 
 Per sample: instances are the objects with at least ``min_visible_px`` visible pixels (instance
@@ -40,9 +41,9 @@ from __future__ import annotations
 
 import functools
 import time
+from collections.abc import Callable, Iterator
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
-from typing import Callable, Iterator
 
 import numpy as np
 import pybullet as pb
@@ -51,15 +52,16 @@ from datagen.assets import ALL, OBJECT_SCALES, POOLS, Library
 from datagen.builder import World, add_foam, build_world
 from datagen.cameras import check_views, view_geometry
 from datagen.compose import MIN_FOAM_DEPTH, SceneRanges, compose
-from datagen.foam import place_foam, pour_foam
-from datagen.masks import amodal_masks
 from datagen.d435 import d435
+from datagen.foam import place_foam
+from datagen.masks import amodal_masks
 from datagen.noise import realsense
 from datagen.object_colours import name_own_colours
 from datagen.physics import drop
 from datagen.quiet_pybullet import import_pybullet_quietly
-from datagen.render.base import Frame
+from datagen.render.base import Frame, Renderer, Silhouettes
 from datagen.render.pybullet_render import PyBulletRenderer
+from datagen.render.registry import DEFAULT_RENDERER, RENDERERS
 from datagen.rgb_effects import apply_effects, draw_effects
 from datagen.scene import Camera, Light, Scene
 from datagen.settle import SETTLED, settle_foam
@@ -77,10 +79,9 @@ DEPTH_NOISE = ("none", "realsense", "d435")
 class GenerateConfig:
     """Everything ``amodal generate`` takes (see its ``--help``); ``foam_depth`` in metres,
     ``foam_cover`` the buried share range of the paper's set-up (None = heaped foam),
-    ``foam_settle`` whether the foam's top layer is settled by physics (foam placement 2, else 1).
-
-    ``naive`` (benchmark only) switches to the baseline: every foam sphere poured and simulated
-    (stopped after ``naive_foam_limit`` wall seconds) and amodal masks over the full image."""
+    ``foam_settle`` whether the foam's top layer is settled by physics (foam placement 2, else 1),
+    ``renderer`` an entry of :data:`datagen.render.registry.RENDERERS` (``samples`` and ``denoise``
+    are Blender's)."""
 
     scenes: int = 10
     views: int = 5
@@ -100,7 +101,7 @@ class GenerateConfig:
     min_visible_px: int = 50
     val_fraction: float = 0.1
     shard_scenes: int = SHARD_SCENES
-    renderer: str = "pybullet"
+    renderer: str = DEFAULT_RENDERER
     samples: int = 16
     denoise: bool = False
     room: bool = True
@@ -111,11 +112,9 @@ class GenerateConfig:
     camera: str = "d435"
     objects_scale: str = "auto"  # user meshes' unit (datagen.assets.OBJECT_SCALES)
     rgb_effects: bool = True
-    naive: bool = False
-    naive_foam_limit: float = 300.0
 
     def validate(self) -> None:
-        """Raise InputError for values no scene can be made with."""
+        """Raise InputError for values no scene can be made with, or the renderer cannot render with."""
         lo, hi = self.objects_per_scene
         checks = [(self.scenes >= 1, "scenes", "need >= 1"),
                   (self.views >= 1, "views", "need >= 1"),
@@ -130,23 +129,19 @@ class GenerateConfig:
                   (0 <= self.val_fraction <= 1, "val_fraction", "need 0..1"),
                   (0 <= self.object_textures <= 1, "object_textures", "need a share 0..1"),
                   (self.shard_scenes >= 1, "shard_scenes", "need >= 1"),
-                  (self.renderer in ("pybullet", "blender"), "renderer", "use pybullet or blender"),
+                  (self.renderer in RENDERERS, "renderer", f"use one of {', '.join(RENDERERS)}"),
                   (self.instances in POOLS, "instances", f"use one of {', '.join(POOLS)}"),
-                  (self.objects_scale in OBJECT_SCALES, "objects_scale", f"use one of {', '.join(OBJECT_SCALES)}"),
-                  (self.samples >= 1, "samples", "need >= 1")]
+                  (self.objects_scale in OBJECT_SCALES, "objects_scale", f"use one of {', '.join(OBJECT_SCALES)}")]
         if self.foam_cover is not None:
             lo, hi = self.foam_cover
             checks += [(0 < lo <= hi <= 1, "foam_cover", "need 0 < MIN <= MAX <= 1"),
                        (self.foam_depth[0] >= MIN_FOAM_DEPTH, "foam_depth",
-                        f"foam_cover needs a foam depth MIN >= {MIN_FOAM_DEPTH:g} m (the foam over the buried part)"),
-                       (not self.naive, "foam_cover", "the naive foam baseline makes heaped foam only")]
+                        f"foam_cover needs a foam depth MIN >= {MIN_FOAM_DEPTH:g} m (the foam over the buried part)")]
         for ok, name, need in checks:
             if not ok:
                 raise ConfigError(name, getattr(self, name), need)
         check_views(tuple(self.elevation), tuple(self.distance), self.camera, self.width, self.height)
-        if self.renderer == "blender":
-            from datagen.render.blender_render import require_bpy
-            require_bpy(self.denoise)
+        RENDERERS[self.renderer].check(self)
 
     def library(self) -> Library:
         """The object library this config draws from."""
@@ -182,7 +177,7 @@ class Timer:
         self.clock = clock
         self.seconds: dict[str, float] = {}
 
-    def __call__(self, stage: str) -> "Timer":
+    def __call__(self, stage: str) -> Timer:
         self._stage = stage
         return self
 
@@ -193,18 +188,23 @@ class Timer:
         self.seconds[self._stage] = self.seconds.get(self._stage, 0.0) + self.clock() - self._start
 
 
-def make_world(scene: Scene, client: int, library: Library, timer: Timer, *, naive: bool = False,
-               naive_foam_limit: float | None = None) -> World:
-    """Build ``scene`` in ``client``, drop its objects and add its foam (timed per stage: placing it
-    is ``foam``, settling it ``settle``); ``naive`` pours every sphere instead (for at most
-    ``naive_foam_limit`` wall seconds)."""
+WorldMaker = Callable[[Scene, int, Library, Timer], World]
+MaskMaker = Callable[[Silhouettes, Camera, list[int]], np.ndarray]
+
+
+def dropped_world(scene: Scene, client: int, library: Library, timer: Timer) -> World:
+    """Build ``scene`` in ``client`` without its foam and drop its objects (timed as ``physics``)."""
     with timer("physics"):
         world = build_world(scene, client, library, foam=False)
         drop(world, scene.objects)
-    if scene.foam is not None and naive:
-        with timer("foam"):
-            pour_foam(scene.foam, world, wall_limit=naive_foam_limit)
-    elif scene.foam is not None:
+    return world
+
+
+def make_world(scene: Scene, client: int, library: Library, timer: Timer) -> World:
+    """Build ``scene`` in ``client``, drop its objects and add its foam (timed per stage: the drop is
+    ``physics``, placing the foam ``foam``, settling it ``settle``); fills ``scene.foam.spheres``."""
+    world = dropped_world(scene, client, library, timer)
+    if scene.foam is not None:
         with timer("foam"):
             place_foam(scene.foam, world)
         with timer("settle"):
@@ -214,29 +214,29 @@ def make_world(scene: Scene, client: int, library: Library, timer: Timer, *, nai
     return world
 
 
-def make_renderer(config: GenerateConfig, scene: Scene, library: Library, world_renderer: PyBulletRenderer):
-    """The renderer ``config.renderer`` names for the settled ``scene``: Blender's made from the
-    description alone, or the PyBullet renderer of the world built from it."""
-    if config.renderer == "blender":
-        from datagen.render.blender_render import BlenderConfig, BlenderRenderer
-        return BlenderRenderer(scene, library, BlenderConfig(samples=config.samples, denoise=config.denoise))
-    return world_renderer
+def make_renderer(config: GenerateConfig, scene: Scene, library: Library,
+                  world_renderer: PyBulletRenderer) -> Renderer:
+    """The renderer of the settled ``scene`` that ``config.renderer`` names in
+    :data:`~datagen.render.registry.RENDERERS`; ``world_renderer`` draws the world built from it."""
+    return RENDERERS[config.renderer].make(config, scene, library, world_renderer)
 
 
 def _split(seed: int, val_fraction: float) -> str:
     return "val" if np.random.default_rng([seed, 7]).random() < val_fraction else "train"
 
 
-def scene_samples(config: GenerateConfig, task: dict, timer: Timer | None = None) -> Iterator[tuple[Sample, str]]:
-    """All views of one scene as ``(sample, split)`` pairs."""
+def scene_samples(config: GenerateConfig, task: dict, timer: Timer | None = None, *, build: WorldMaker = make_world,
+                  masks: MaskMaker = amodal_masks) -> Iterator[tuple[Sample, str]]:
+    """All views of one scene as ``(sample, split)`` pairs: ``build`` settles the composed scene in
+    a PyBullet client, ``masks(silhouettes, camera, indices)`` draws the instances' (N, H, W) bool
+    amodal masks (the benchmarks' naive generator swaps both for its own)."""
     timer = timer or Timer()
     library = config.library()
     scene = compose(task["seed"], config.ranges(library), library)
     split = _split(task["seed"], config.val_fraction)
     client = pb.connect(pb.DIRECT)
     try:
-        world = make_world(scene, client, library, timer, naive=config.naive,
-                           naive_foam_limit=config.naive_foam_limit)
+        world = build(scene, client, library, timer)
         silhouettes = PyBulletRenderer(world)
         name_own_colours(scene, silhouettes)
         renderer = make_renderer(config, scene, library, silhouettes)
@@ -250,7 +250,7 @@ def scene_samples(config: GenerateConfig, task: dict, timer: Timer | None = None
             ids = np.array(instances, dtype=np.int64) + 1
             visible = frame.labels[None] == ids[:, None, None]
             with timer("masks"):
-                amodal = amodal_masks(silhouettes, camera, instances, naive=config.naive) | visible
+                amodal = masks(silhouettes, camera, instances) | visible
             depth, scale = frame.depth, None
             with timer("sensor"):
                 if config.depth_noise == "realsense":

@@ -88,7 +88,7 @@ class Room:
     backdrops: list[Backdrop] = field(default_factory=list)
 
     @classmethod
-    def from_dict(cls, d: dict) -> "Room":
+    def from_dict(cls, d: dict) -> Room:
         """The room of ``asdict`` output."""
         return cls(**{**d, "backdrops": [Backdrop(**b) for b in d.get("backdrops", [])]})
 
@@ -110,7 +110,7 @@ class Setup:
     room: Room | None = None
 
     @classmethod
-    def from_dict(cls, d: dict) -> "Setup":
+    def from_dict(cls, d: dict) -> Setup:
         """The set-up of ``asdict`` output (with or without a room)."""
         room = d.get("room")
         return cls(**{**d, "room": None if room is None else Room.from_dict(room)})
@@ -201,7 +201,7 @@ class Light:
     temperature: float | None = None
 
     @classmethod
-    def from_dict(cls, d: dict) -> "Light":
+    def from_dict(cls, d: dict) -> Light:
         """The light of ``asdict`` output; also of older provenance, which recorded the PyBullet
         renderer's coefficients (``ambient``, ``diffuse``, ``specular``, ``shadow``) instead."""
         if "irradiance" in d:
@@ -231,7 +231,7 @@ class Scene:
                 "cameras": [asdict(c) for c in self.cameras], "lights": [asdict(lt) for lt in self.lights]}
 
     @classmethod
-    def from_dict(cls, d: dict) -> "Scene":
+    def from_dict(cls, d: dict) -> Scene:
         """The scene of :meth:`to_dict` output (foam spheres still to be placed)."""
         foam = None
         if d.get("foam") is not None:

@@ -7,7 +7,7 @@ part its own convex hull for collisions.
 """
 from __future__ import annotations
 
-from typing import Callable
+from collections.abc import Callable
 
 import numpy as np
 

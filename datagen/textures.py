@@ -16,8 +16,8 @@ from __future__ import annotations
 
 import colorsys
 import hashlib
+from collections.abc import Callable
 from pathlib import Path
-from typing import Callable
 
 import cv2
 import numpy as np

@@ -1,6 +1,9 @@
 """LAC-Net amodal completion (torch): the model, its presets, instance crops and augmentation,
 training, checkpoints, the checkpoint predictor, and a whole-image torch Dataset for loops of
-one's own. The names below load torch when first used; ``lacnet.presets`` needs no torch.
+one's own; and the pieces every model's trainer shares (the segmenter's too): the schedule
+(``lacnet.schedule``), the loop (``lacnet.training``) and the checkpoint file
+(``lacnet.run_checkpoint``). The names below load torch when first used; ``lacnet.presets`` and
+``lacnet.schedule`` need no torch.
 
     import lacnet
     from lacnet.train import train         # the module lacnet.train holds the function train

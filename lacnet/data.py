@@ -39,11 +39,11 @@ import torch
 from torch.utils.data import Dataset, DistributedSampler
 
 import manifests
-from manifests.errors import InputError
-from manifests.progress import progress
 from lacnet.augment import augment_visible
 from lacnet.crop_box import check_crop_box
 from lacnet.image_augment import ImageAugment, augment_rgbd, jitter_box
+from manifests.errors import InputError
+from manifests.progress import progress
 
 IMAGENET_MEAN = np.array([0.485, 0.456, 0.406], dtype=np.float32)
 IMAGENET_STD = np.array([0.229, 0.224, 0.225], dtype=np.float32)

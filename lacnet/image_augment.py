@@ -90,7 +90,7 @@ class ImageAugment:
     edge_holes: float = 0.0
 
     @classmethod
-    def of(cls, config: object) -> "ImageAugment":
+    def of(cls, config: object) -> ImageAugment:
         """The options of ``config`` (a training config that has these fields)."""
         return cls(**{f.name: getattr(config, f.name) for f in fields(cls)})
 

@@ -20,15 +20,14 @@ import numpy as np
 import torch
 
 import manifests
+from lacnet import checkpoint
+from lacnet.crop_box import check_crop_box
+from lacnet.data import crop_window, normalise_depth, normalise_rgb, paste_back, resize_mask
+from lacnet.model import LACNet
 from manifests import atomic, draw
 from manifests.errors import InputError
 from manifests.sample import mask_boxes
 from manifests.shard import sha256_file
-from lacnet import checkpoint
-from lacnet.crop_box import check_crop_box
-from lacnet.data import (crop_window, normalise_depth, normalise_rgb, paste_back,
-                         resize_mask)
-from lacnet.model import LACNet
 
 log = logging.getLogger(__name__)
 

@@ -3,7 +3,8 @@ from __future__ import annotations
 
 from dataclasses import asdict, dataclass, field
 
-from lacnet.image_augment import KINECT_LIKE, ImageAugment
+from lacnet.image_augment import KINECT_LIKE
+from lacnet.schedule import TrainingSchedule
 from manifests.errors import InputError
 
 # the architectures the model offers (``lacnet.model.BACKBONES``), named here without torch for the CLI
@@ -12,9 +13,10 @@ LAYER4_STRIDES = (1, 2)
 
 
 @dataclass
-class Schedule(ImageAugment):
+class Schedule(TrainingSchedule):
     """Model size, the options beyond the paper, the training augmentation and the optimisation
-    schedule; ``batch_size`` is the global batch (all ranks). A preset names one;
+    schedule (the fields every trainer shares: :class:`lacnet.schedule.TrainingSchedule`; AdamW's
+    ``betas`` LAC-Net's own); ``batch_size`` is the global batch (all ranks). A preset names one;
     ``lacnet.train.TrainConfig`` extends it with the run's own settings.
 
     Training augmentation beyond the visible-mask perturbation (all off in ``paper``; on in
@@ -25,13 +27,14 @@ class Schedule(ImageAugment):
 
     Options beyond the paper (all off in ``paper``): ``mask_scales``, ``upsample``,
     ``depth_backbone`` (the depth encoder's own architecture; ``"same"``: the paper's, the RGB
-    ``backbone``) and ``layer4_stride`` (the paper's 1, or 2) (:class:`lacnet.model.LACNet`); ``loss`` ``"bce"`` (the paper) or ``"bce+dice"`` (plus a soft
-    Dice term on the amodal mask); ``hidden_weight``, the BCE weight of the amodal mask's hidden
-    pixels (1 = the paper); ``union_visible``, whether prediction adds the fed visible mask to
-    the amodal one (the public code's post-processing); ``flip_average``, whether prediction
-    averages the amodal probabilities of each crop and of its mirror image (flipped left-right,
-    predicted, flipped back): test-time augmentation at twice the model's prediction cost (the
-    grasp commands leave it off unless asked: ``amodal.predictors.GRASP_FLIP_AVERAGE``).
+    ``backbone``) and ``layer4_stride`` (the paper's 1, or 2) (:class:`lacnet.model.LACNet`);
+    ``loss`` ``"bce"`` (the paper) or ``"bce+dice"`` (plus a soft Dice term on the amodal mask);
+    ``hidden_weight``, the BCE weight of the amodal mask's hidden pixels (1 = the paper);
+    ``union_visible``, whether prediction adds the fed visible mask to the amodal one (the public
+    code's post-processing); ``flip_average``, whether prediction averages the amodal probabilities
+    of each crop and of its mirror image (flipped left-right, predicted, flipped back): test-time
+    augmentation at twice the model's prediction cost (the grasp commands leave it off unless
+    asked: ``amodal.predictors.GRASP_FLIP_AVERAGE``).
     """
 
     backbone: str
@@ -44,17 +47,7 @@ class Schedule(ImageAugment):
     hidden_weight: float
     union_visible: bool
     flip_average: bool
-    batch_size: int
-    steps: int
-    lr: float
     betas: tuple[float, float]
-    weight_decay: float
-    warmup_steps: int
-    checkpoint_every: int
-    val_every: int
-    val_images: int
-    log_every: int
-    num_workers: int
     crop_jitter: float = field(default=0.0, kw_only=True)
 
 
@@ -75,11 +68,10 @@ PAPER = Preset(
 
 # Sized to train in minutes on two CPU cores of either kind (AVX2 only, or AMX with bf16): the RGB
 # encoder a ResNet-18, the depth encoder a ResNet-10 (same channels, one block per stage), both
-# with layer4 at torchvision's stride 2, 96 px crops: a step costs a third of the paper layout's at
-# 128 px in the model alone, 2.3-3.1x less through the trainer. Every option beyond the paper is
-# on; the grasp commands predict without the mirror-image average
-# (``amodal.predictors.GRASP_FLIP_AVERAGE``). docs/EXPERIMENTS.md has what each choice measured;
-# benchmarks/train.py prints the cost per crop. It trains with the Kinect-like augmentation
+# with layer4 at torchvision's stride 2, 96 px crops. Every option beyond the paper is on; the grasp
+# commands predict without the mirror-image average (``amodal.predictors.GRASP_FLIP_AVERAGE``).
+# docs/EXPERIMENTS.md has what each choice measured and what a step costs against the paper's
+# layout; benchmarks/train.py prints the cost per crop. It trains with the Kinect-like augmentation
 # (lacnet.image_augment.KINECT_LIKE) and crops about boxes jittered by up to 10 %, for real frames.
 CPU_SMALL = Preset(
     name="cpu-small", backbone="resnet18", size=96, mask_scales=True, upsample="bilinear", depth_backbone="resnet10",
@@ -96,10 +88,3 @@ def get_preset(name: str) -> Preset:
         raise InputError(f"preset {name!r}: expected one of {', '.join(PRESETS)}")
     return PRESETS[name]
 
-
-def preset_values(preset: object, overrides: dict) -> dict:
-    """A preset dataclass's fields (its ``name`` left out) with the ``overrides`` that are not
-    None applied: what a run's config starts from (LAC-Net's and the segmenter's)."""
-    values = {k: v for k, v in asdict(preset).items() if k != "name"}
-    values.update({k: v for k, v in overrides.items() if v is not None})
-    return values

@@ -1,9 +1,9 @@
 """Random access to the samples of a manifest, optionally one split of it."""
 from __future__ import annotations
 
+from collections.abc import Iterator
 from contextlib import contextmanager
 from pathlib import Path
-from typing import Iterator
 
 import numpy as np
 
@@ -72,7 +72,7 @@ def load(path: str | Path, split: str | None = None) -> Dataset:
 
 
 @contextmanager
-def opened(source: "Dataset | str | Path", split: str | None = None) -> Iterator[Dataset]:
+def opened(source: Dataset | str | Path, split: str | None = None) -> Iterator[Dataset]:
     """``source`` as a Dataset: an open one as it is (``split`` must then be None or its own), or
     a manifest path loaded with ``split`` and closed on exit; for functions that accept both."""
     if not isinstance(source, Dataset):

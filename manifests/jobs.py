@@ -19,9 +19,10 @@ import logging
 import math
 import os
 import threading
+from collections.abc import Callable, Iterable
 from dataclasses import dataclass, replace
 from pathlib import Path
-from typing import Any, Callable, Iterable
+from typing import Any
 
 from manifests import atomic
 from manifests.errors import ConfigError, InputError

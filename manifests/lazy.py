@@ -2,8 +2,9 @@
 ``__init__`` while importing it stays light (torch and PyBullet load only when a name needs them)."""
 from __future__ import annotations
 
+from collections.abc import Callable
 from importlib import import_module
-from typing import Any, Callable
+from typing import Any
 
 
 def lazy_exports(package: str, exports: dict[str, str]) -> Callable[[str], Any]:

@@ -86,7 +86,7 @@ class ShardRecord:
         return asdict(self)
 
     @classmethod
-    def from_json(cls, obj: dict) -> "ShardRecord":
+    def from_json(cls, obj: dict) -> ShardRecord:
         """Inverse of :meth:`to_json`."""
         return cls(**obj)
 
@@ -152,3 +152,22 @@ def manifest_path(path: str | Path) -> Path:
     """``path`` itself, or ``path/manifest.json`` when given a folder."""
     path = Path(path)
     return path / "manifest.json" if path.is_dir() else path
+
+
+def summary(path: str | Path) -> dict:
+    """What ``amodal manifest info`` shows of a dataset, from its manifest alone: name, manifest path,
+    producer tool, counts of images, instances, occluded instances, shards and bytes, images per
+    split, image sizes, classes, the occlusion histogram (every bucket), skipped inputs, counters."""
+    m = read_manifest(path)
+    stats = m["stats"]
+    return {
+        "name": m["name"], "manifest": str(manifest_path(path)),
+        "producer": m["producer"].get("tool", "?"),
+        "images": stats.get("num_images", 0), "instances": stats.get("num_instances", 0),
+        "occluded_instances": stats.get("num_occluded", 0), "shards": len(m["shards"]),
+        "bytes": sum(s["bytes"] for s in m["shards"]),
+        "splits": {k: len(v) for k, v in m["splits"].items()},
+        "image_sizes": stats.get("image_sizes", {}), "categories": stats.get("categories", {}),
+        "occlusion_histogram": {b: stats.get("occlusion_histogram", {}).get(b, 0) for b in bucket_names()},
+        "skipped": len(m.get("skipped", [])), "counters": stats.get("counters", {}),
+    }

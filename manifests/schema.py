@@ -12,8 +12,9 @@ from __future__ import annotations
 
 import json
 import re
+from collections.abc import Callable, Iterator
 from importlib import resources
-from typing import Any, Callable, Iterator
+from typing import Any
 
 SCHEMA_FILE = "manifest.schema.json"
 ANNOTATIONS = frozenset({"$schema", "$id", "$comment", "title", "description", "default", "examples"})

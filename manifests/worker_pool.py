@@ -17,8 +17,9 @@ import os
 import threading
 import time
 from collections import deque
+from collections.abc import Callable, Iterator
 from concurrent.futures import FIRST_COMPLETED, Future, ProcessPoolExecutor, wait
-from typing import Any, Callable, Iterator
+from typing import Any
 
 ORPHAN_CHECK_SECONDS = 1.0
 

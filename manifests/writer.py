@@ -14,15 +14,14 @@ from __future__ import annotations
 
 import json
 import os
+from collections.abc import Iterable
 from pathlib import Path
-from typing import Iterable
 
 import h5py
 
 from manifests import atomic
 from manifests.errors import InputError
-from manifests.manifest import (ShardRecord, add_stats, build_manifest, sample_stats,
-                                write_manifest)
+from manifests.manifest import ShardRecord, add_stats, build_manifest, sample_stats, write_manifest
 from manifests.sample import Sample
 from manifests.shard import SHARD_FORMAT, SHARD_VERSION, sha256_file, write_sample
 
@@ -165,7 +164,7 @@ class Writer:
             self._builder = None
         return finish(self.out_dir, name=self.name, producer=self.producer, records=self.records)
 
-    def __enter__(self) -> "Writer":
+    def __enter__(self) -> Writer:
         return self
 
     def __exit__(self, exc_type, exc, tb) -> None:

@@ -6,9 +6,9 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from amodal.cli import main
+from amodal.evaluation import BASELINES
 from amodal.grasp.runner import ReplayConfig, replay
 from manifests import atomic
-from amodal.evaluation import BASELINES
 
 GENERATE = ["--scenes", "3", "--views", "2", "--width", "160", "--height", "120", "--objects-per-scene", "1:3",
             "--foam-depth", "1:3", "--shard-scenes", "1", "--val-fraction", "0.5"]

@@ -1,4 +1,4 @@
-"""Fault injectors and helpers for the converter tests; the source trees are converters.source_trees."""
+"""Fault injectors and helpers for the converter tests; the source trees are amodal.testing.source_trees."""
 from __future__ import annotations
 
 import json
@@ -6,7 +6,7 @@ from pathlib import Path
 
 import numpy as np
 
-from converters.source_trees import (
+from amodal.testing.source_trees import (
     Truth,
     box,
     rle,

@@ -10,9 +10,10 @@ from __future__ import annotations
 
 from pathlib import Path
 
+from grasp_fixtures import box_sample
+
 import manifests
 from datagen.scene import Foam
-from grasp_fixtures import box_sample
 
 WHITE = [0.95, 0.95, 0.92, 1.0]
 

@@ -52,6 +52,7 @@ def write_demo(root: Path) -> Path:
     (``segment/``) checkpoints trained on toy scenes; returns it."""
     import lacnet_fixtures
     import segment_fixtures
+
     from amodal.segment.train import train as train_segmenter
     from lacnet.train import train as train_lacnet
     lacnet_data = lacnet_fixtures.write_synthetic(root / "data/lacnet", images=4)

@@ -9,6 +9,7 @@ from dataclasses import asdict
 from pathlib import Path
 
 from eval_fixtures import random_sample, write_manifest
+
 from lacnet.image_augment import ImageAugment
 
 TINY = dict(min_size=48, max_size=64, batch_size=2, steps=4, warmup_steps=1, log_every=1,

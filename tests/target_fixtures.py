@@ -14,6 +14,7 @@ from pathlib import Path
 
 import numpy as np
 import pybullet as pb
+from grasp_fixtures import CARTON, K, library
 
 import manifests
 from datagen.builder import build_world
@@ -22,7 +23,6 @@ from datagen.object_colours import name_own_colours
 from datagen.physics import drop
 from datagen.render.pybullet_render import PyBulletRenderer
 from datagen.scene import Camera, Light, Scene, SceneObject, Setup
-from grasp_fixtures import CARTON, K, library
 
 RED, BLUE = [0.85, 0.1, 0.1, 1.0], [0.1, 0.25, 0.85, 1.0]
 ROW = ((0.05, -0.08), (0.05, 0.04), (0.05, 0.16))

@@ -15,8 +15,8 @@ import termios
 from pathlib import Path
 
 import pytest
-
 from grasp_fixtures import box_sample, write_manifest
+
 from manifests.errors import ConfigError
 from manifests.progress import INTERVAL_ENV, log_interval, progress, progress_line
 

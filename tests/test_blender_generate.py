@@ -5,10 +5,10 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from blender_fixtures import run_without_bpy
 
 import manifests
 from amodal.cli import main
-from blender_fixtures import run_without_bpy
 
 TINY = ["--scenes", "2", "--views", "1", "--width", "64", "--height", "48", "--objects-per-scene", "3:3",
         "--setup", "bin", "--foam-depth", "3:5", "--classes", "mug", "bowl", "bottle", "--shard-scenes", "1"]

@@ -15,11 +15,12 @@ from scipy import ndimage
 pytest.importorskip("bpy")
 
 from blender_fixtures import connect, make_scene, oblique, skewed  # noqa: E402
+
 from datagen.builder import _icosphere  # noqa: E402
 from datagen.render.base import Window  # noqa: E402
-from datagen.scene import Scene  # noqa: E402
 from datagen.render.blender_render import BlenderConfig, BlenderRenderer  # noqa: E402
 from datagen.render.pybullet_render import PyBulletRenderer  # noqa: E402
+from datagen.scene import Scene  # noqa: E402
 
 MIN_VISIBLE_PX = 50
 SAMPLES = 2

@@ -9,11 +9,11 @@ import os
 from pathlib import Path
 
 import pytest
+from browse_fixtures import make_inputs
+from datagen_fixtures import cache_dir  # noqa: F401
 
 import manifests
 from amodal.browse import SiteConfig, build_site, headless
-from browse_fixtures import make_inputs
-from datagen_fixtures import cache_dir  # noqa: F401
 
 pytestmark = pytest.mark.skipif(headless.missing() is not None, reason=str(headless.missing()))
 

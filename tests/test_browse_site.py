@@ -6,14 +6,14 @@ import shutil
 from pathlib import Path
 
 import pytest
-
-import manifests
-from amodal.cli import main
-from amodal.browse import SiteConfig, build_site
-from amodal.browse.pictures import mask_runs, thumbnail
 from browse_fixtures import make_inputs
 from datagen_fixtures import cache_dir  # noqa: F401
 from eval_fixtures import random_sample
+
+import manifests
+from amodal.browse import SiteConfig, build_site
+from amodal.browse.pictures import mask_runs, thumbnail
+from amodal.cli import main
 
 
 @pytest.fixture(scope="module")

@@ -3,9 +3,9 @@ still works with a deprecation line; twice or never is a one-line error."""
 import argparse
 
 import pytest
+from eval_fixtures import hand_sample, write_manifest
 
 from amodal.cli import build_parser, main
-from eval_fixtures import hand_sample, write_manifest
 
 
 def subcommands(parser: argparse.ArgumentParser, prefix: tuple[str, ...] = ()):

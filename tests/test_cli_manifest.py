@@ -8,10 +8,10 @@ from pathlib import Path
 import cv2
 import numpy as np
 import pytest
+from manifests_fixtures import random_sample
 
 import manifests
 from amodal.cli import main
-from manifests_fixtures import random_sample
 
 
 @pytest.fixture()
@@ -43,6 +43,7 @@ def test_info_prints_counts_and_histogram(dataset, capsys):
     assert main(["manifest", "info", str(dataset / "manifest.json"), "--json"]) == 0
     info = json.loads(capsys.readouterr().out)
     assert sum(info["occlusion_histogram"].values()) == 12 and info["shards"] == 2
+    assert info == manifests.summary(dataset / "manifest.json")   # the command prints the library's summary
 
 
 def test_validate_exit_codes(dataset, capsys):

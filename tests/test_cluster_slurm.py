@@ -8,11 +8,11 @@ import sys
 from pathlib import Path
 
 import pytest
+from convert_fixtures import write_uoais_sim
+from datagen_fixtures import cache_dir  # noqa: F401
 
 from amodal.cli import main
 from amodal.commands.options import job_slice, slurm_slice
-from convert_fixtures import write_uoais_sim
-from datagen_fixtures import cache_dir  # noqa: F401
 
 ROOT = Path(__file__).resolve().parents[1]
 SCRIPTS = ROOT / "docs" / "cluster"

@@ -7,14 +7,14 @@ import json
 import cv2
 import numpy as np
 import pytest
+from eval_fixtures import hand_sample, make_sample, random_sample, rect, stack, write_manifest
 from pycocotools import mask as mask_utils
 from pycocotools.coco import COCO
 from pycocotools.cocoeval import COCOeval
 
 import manifests
 from amodal.cli import main
-from converters.coco import export
-from eval_fixtures import hand_sample, make_sample, random_sample, rect, stack, write_manifest
+from converters.coco_export import export
 
 
 def hidden_sample():

@@ -6,6 +6,7 @@ import json
 import cv2
 import numpy as np
 import pytest
+from eval_fixtures import hand_sample, random_sample, write_manifest
 from pycocotools import mask as mask_utils
 
 import manifests
@@ -13,8 +14,7 @@ from amodal.cli import main
 from amodal.evaluation import Detections, write_detections
 from amodal.evaluation.coco_results import CocoResults
 from amodal.visible_sources import resolve_visible
-from converters.coco import export
-from eval_fixtures import hand_sample, random_sample, write_manifest
+from converters.coco_export import export
 from manifests.errors import InputError
 from manifests.shard import sha256_file
 

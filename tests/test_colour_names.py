@@ -8,14 +8,14 @@ import copy
 
 import numpy as np
 import pytest
+from datagen_fixtures import cache_dir, tiny_config  # noqa: F401
+from target_fixtures import cartons_sample
 
+from amodal.grasp.targets import instance_names
 from datagen.colour_names import NAMES, PALETTE, colour_name, pixels_colour_name, srgb_to_lab
 from datagen.object_colours import recorded_colour_name
 from datagen.pipeline import scene_samples, tasks
 from datagen.scene import Scene
-from datagen_fixtures import cache_dir, tiny_config  # noqa: F401
-from amodal.grasp.targets import instance_names
-from target_fixtures import cartons_sample
 
 
 @pytest.mark.parametrize("rgb, name", [

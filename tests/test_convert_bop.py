@@ -2,8 +2,8 @@
 import json
 
 import pytest
-
 from convert_fixtures import converted, edit_json, matching_samples, run_cli, samples, write_bop
+
 from manifests.validate import validate
 
 

@@ -4,9 +4,8 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from pycocotools import mask as mask_utils
-
 from convert_fixtures import corrupt_png, edit_json, run_cli, truncate, write_bop, write_osd, write_png, write_uoais_sim
+from pycocotools import mask as mask_utils
 
 
 def _rle_size(coco):

@@ -3,9 +3,9 @@ import json
 
 import numpy as np
 import pytest
+from convert_fixtures import run_cli, samples, write_osd, write_uoais_sim
 
 import manifests
-from convert_fixtures import run_cli, samples, write_osd, write_uoais_sim
 
 
 def roundtrip(tmp_path, source_out, *scale):

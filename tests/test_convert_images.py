@@ -2,11 +2,11 @@
 import cv2
 import numpy as np
 import pytest
+from convert_fixtures import truncate, write_png
 from PIL import Image
 
-from converters import read_json
 from converters.images import read_color, read_depth, read_label_map, read_mask
-from convert_fixtures import truncate, write_png
+from converters.source_files import read_json
 from manifests.errors import InputError
 
 RNG = np.random.default_rng(5)

@@ -4,9 +4,9 @@ import sys
 from pathlib import Path
 
 import pytest
-
 from convert_fixtures import digest, run_cli, write_osd, write_uoais_sim
 from manifests_fixtures import kill_when_paused
+
 from manifests.validate import validate
 
 ROOT = Path(__file__).resolve().parents[1]

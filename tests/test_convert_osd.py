@@ -4,9 +4,9 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from convert_fixtures import converted, matching_samples, run_cli, samples, write_osd
 
 from converters.images import read_color, read_depth
-from convert_fixtures import converted, matching_samples, run_cli, samples, write_osd
 from manifests.validate import validate
 
 REAL_OSD = Path(__file__).resolve().parents[1].parent / "shared" / "real" / "osd-samples"
@@ -47,8 +47,8 @@ def test_occlusion_masks_are_the_occlusion_files_pixels(osd):
 
 def test_evaluation_scores_the_hand_drawn_occlusion_masks(tmp_path):
     """OSD's occlusion masks need not be amodal minus visible: the invisible ground truth is theirs."""
-    from converters.images import read_mask
     from amodal.evaluation import BASELINES, evaluate
+    from converters.images import read_mask
     root = tmp_path / "OSD"
     write_osd(root, names=("test3",))
     assert run_cli("convert", "osd-amodal", root, "--out", tmp_path / "derived") == 0

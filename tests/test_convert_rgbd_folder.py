@@ -5,11 +5,11 @@ from pathlib import Path
 import cv2
 import numpy as np
 import pytest
+from convert_fixtures import run_cli, truncate
+from real_fixtures import DEPTH_SCALE, label_map, toy_frames, write_panel
 
 import manifests
-from convert_fixtures import run_cli, truncate
 from converters import rgbd_folder
-from real_fixtures import DEPTH_SCALE, label_map, toy_frames, write_panel
 
 PANEL = Path(__file__).resolve().parents[1].parent / "shared" / "real" / "panel"
 

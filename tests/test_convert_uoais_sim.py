@@ -4,8 +4,8 @@ import json
 import h5py
 import numpy as np
 import pytest
-
 from convert_fixtures import converted, edit_json, matching_samples, run_cli, samples, write_uoais_sim
+
 from manifests.validate import validate
 
 

@@ -4,12 +4,12 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from datagen_fixtures import cache_dir  # noqa: F401
 
 from datagen import shapes
 from datagen.assets import VARIANTS, Library
 from datagen.meshes import bounds
 from manifests.errors import InputError
-from datagen_fixtures import cache_dir  # noqa: F401
 
 
 @pytest.mark.parametrize("category", shapes.CLASSES)

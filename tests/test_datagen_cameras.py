@@ -5,12 +5,12 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from datagen_fixtures import cache_dir, tiny_config  # noqa: F401
 
 from amodal.cli import main
 from datagen.cameras import ViewRange, parse_camera, sample_camera, view_geometry
 from datagen.compose import compose, drop_area
 from datagen.pipeline import GenerateConfig, scene_samples, tasks
-from datagen_fixtures import cache_dir, tiny_config  # noqa: F401
 from manifests.errors import ConfigError
 
 AREA = [-0.2, -0.1, 0.1, 0.15]

@@ -6,12 +6,12 @@ import json
 
 import numpy as np
 import pytest
+from datagen_fixtures import cache_dir  # noqa: F401
 
 import manifests
 from amodal.cli import main
 from datagen.pipeline import GenerateConfig
 from datagen.pipeline import run as generate
-from datagen_fixtures import cache_dir  # noqa: F401
 from manifests.errors import InputError
 
 TINY = ["--views", "1", "--width", "64", "--height", "48", "--objects-per-scene", "2:3", "--shard-scenes", "1"]
@@ -57,7 +57,6 @@ def test_shard_slices_merge_into_the_whole(tmp_path, cache_dir):
     (["--classes", "unicorn"], "unknown class 'unicorn'"),
     (["--objects", "/no/such/folder"], "objects folder /no/such/folder: not a folder"),
     (["--foam-depth", "1:30"], "--foam-depth: foam_depth=(0.01, 0.3): need 0 <= MIN <= MAX <= 0.2 m"),
-    (["--workers", "0"], "--workers must be >= 1"),
     (["--shard", "3/2"], "--shard: shard='3/2': need slice I/N with 0 <= I < N"),
     (["--foam-cover", "0:0.5"], "--foam-cover: foam_cover=(0.0, 0.5): need 0 < MIN <= MAX <= 1"),
     (["--foam-cover", "0.3:0.7", "--foam-depth", "0:2"],
@@ -74,6 +73,8 @@ def test_bad_input_is_one_line_and_exit_2(tmp_path, cache_dir, capsys, args, mes
     ({"scenes": 0}, "scenes=0: need >= 1"),
     ({"width": 8}, "width=8: need 16..4096"),
     ({"foam_depth": (0.05, 0.01)}, "foam_depth=(0.05, 0.01): need 0 <= MIN <= MAX <= 0.2 m"),
+    ({"renderer": "povray"}, "renderer='povray': use one of pybullet, blender"),
+    ({"renderer": "blender", "samples": 0}, "samples=0: need >= 1"),
 ])
 def test_library_errors_name_the_config_field(tmp_path, changes, message):
     with pytest.raises(InputError) as raised:
@@ -81,10 +82,14 @@ def test_library_errors_name_the_config_field(tmp_path, changes, message):
     assert str(raised.value) == message
 
 
-def test_unparsable_range_is_a_usage_error(tmp_path, capsys):
+@pytest.mark.parametrize("args, message", [
+    (["--foam-depth", "deep"], "MIN:MAX"),
+    (["--workers", "0"], "argument --workers: must be >= 1, got 0"),
+])
+def test_unparsable_value_is_a_usage_error(tmp_path, capsys, args, message):
     with pytest.raises(SystemExit) as exc:
-        main(["generate", "--out", str(tmp_path / "bad"), "--foam-depth", "deep"])
-    assert exc.value.code == 2 and "MIN:MAX" in capsys.readouterr().err
+        main(["generate", "--out", str(tmp_path / "bad"), *args])
+    assert exc.value.code == 2 and message in capsys.readouterr().err
 
 
 def test_resuming_into_another_job_is_refused(tmp_path, cache_dir, capsys):

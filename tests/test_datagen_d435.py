@@ -6,13 +6,13 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from datagen_fixtures import cache_dir, tiny_config  # noqa: F401
+from test_convert_osd import REAL_OSD
 
 import manifests
 from datagen.d435 import BASELINE, d435, min_range, rms_error, view_angle
 from datagen.noise import DEPTH_UNIT
 from datagen.pipeline import run
-from datagen_fixtures import cache_dir, tiny_config  # noqa: F401
-from test_convert_osd import REAL_OSD
 
 W, H = 640, 480
 K = np.array([[615.0, 0.0, 319.5], [0.0, 615.0, 239.5], [0.0, 0.0, 1.0]])
@@ -31,7 +31,8 @@ def test_noise_grows_with_the_square_of_the_distance():
         spread[z] = float(np.std(noisy[noisy > 0] - z))
     assert rms_error(0.5) == pytest.approx(0.00094, abs=0.00005) and rms_error(1.0) == pytest.approx(0.0037, abs=0.0001)
     assert spread[0.5] == pytest.approx(np.hypot(rms_error(0.5), DEPTH_UNIT / 12 ** 0.5), rel=0.1)
-    assert spread[1.0] == pytest.approx(rms_error(1.0), rel=0.05) and spread[2.0] == pytest.approx(rms_error(2.0), rel=0.05)
+    assert spread[1.0] == pytest.approx(rms_error(1.0), rel=0.05)
+    assert spread[2.0] == pytest.approx(rms_error(2.0), rel=0.05)
     assert spread[2.0] / spread[1.0] == pytest.approx(4.0, rel=0.08) and spread[2.0] < 0.02 * 2.0
 
 

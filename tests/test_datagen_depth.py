@@ -6,13 +6,12 @@ from __future__ import annotations
 import numpy as np
 import pybullet as pb
 import pytest
+from datagen_fixtures import BOX_SIZE, LIGHT, box_dir, cache_dir, camera, connect, library, single_object_scene  # noqa: F401
 
 from datagen.builder import build_world
 from datagen.cameras import project
 from datagen.noise import DEPTH_UNIT, realsense
 from datagen.render.pybullet_render import PyBulletRenderer
-from datagen_fixtures import (BOX_SIZE, LIGHT, box_dir, cache_dir, camera, connect, library,  # noqa: F401
-                              single_object_scene)
 
 HEIGHT = 0.6
 

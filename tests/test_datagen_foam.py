@@ -3,8 +3,9 @@ non-overlapping 5-6 mm spheres that rest on or under the objects, never inside t
 from __future__ import annotations
 
 import numpy as np
-import pytest
 import pybullet as pb
+import pytest
+from datagen_fixtures import cache_dir, connect, library, single_object_scene  # noqa: F401
 from scipy import ndimage
 from scipy.spatial import cKDTree
 
@@ -13,7 +14,6 @@ from datagen.foam import HEIGHT_STEP, PROFILE_STEP, height_maps, place_foam
 from datagen.foam_surface import burying_profile, grid, profile, sample_grid
 from datagen.pybullet_view import view_of
 from datagen.scene import Foam
-from datagen_fixtures import cache_dir, connect, library, single_object_scene  # noqa: F401
 
 REGION = [-0.2, -0.2, 0.2, 0.2]
 

@@ -2,12 +2,12 @@
 the other (or both), each object recording its pool, and the evaluation reporting them apart."""
 import numpy as np
 import pytest
+from datagen_fixtures import cache_dir, tiny_config  # noqa: F401 (fixture)
 
+import manifests
+from amodal.evaluation import BASELINES, evaluate
 from datagen.assets import SEEN, UNSEEN, VARIANTS, Library
 from datagen.pipeline import run
-from datagen_fixtures import cache_dir, tiny_config  # noqa: F401 (fixture)
-from amodal.evaluation import BASELINES, evaluate
-import manifests
 
 
 def test_pools_split_every_class_with_more_than_one_mesh(cache_dir):

@@ -1,22 +1,22 @@
 """Amodal masks: equal to the visible mask for an object nothing occludes (every class, several
-views), identical between the fast windowed method and the naive full-image one, and
+views), identical between the windowed method and the naive generator's full-image one, and
 containing the visible mask of every instance of a cluttered foam scene."""
 from __future__ import annotations
 
 import numpy as np
 import pybullet as pb
 import pytest
+from datagen_fixtures import LIGHT, cache_dir, camera, connect, iou, library, single_object_scene, tiny_config  # noqa: F401
 
+from benchmarks.naive_generate import full_image_masks
 from datagen import shapes
 from datagen.assets import PYBULLET_CLASSES
 from datagen.builder import build_world
 from datagen.compose import compose
 from datagen.masks import amodal_masks
-from datagen.pipeline import Timer, make_world
 from datagen.physics import drop
+from datagen.pipeline import Timer, make_world
 from datagen.render.pybullet_render import PyBulletRenderer
-from datagen_fixtures import (LIGHT, cache_dir, camera, connect, iou, library, single_object_scene,  # noqa: F401
-                              tiny_config)
 
 CLASSES = list(shapes.CLASSES) + list(PYBULLET_CLASSES)
 VIEWS = [((0.0, 0.0, 0.5), (0.0, 0.0, 0.0)), ((0.3, -0.2, 0.35), (0.0, 0.0, 0.02))]
@@ -61,7 +61,7 @@ def test_windowed_masks_equal_full_image_masks(clutter):
     indices = list(range(len(scene.objects)))
     for cam in scene.cameras:
         fast = amodal_masks(renderer, cam, indices)
-        naive = amodal_masks(renderer, cam, indices, naive=True)
+        naive = full_image_masks(renderer, cam, indices)
         assert np.array_equal(fast, naive)
 
 

@@ -8,12 +8,12 @@ collision mesh: about 1.5 MB). The figures per scene at real sizes are
 """
 import numpy as np
 import pybullet as pb
+from datagen_fixtures import cache_dir, connect, library, single_object_scene, tiny_config  # noqa: F401
 
+from amodal.testing.memory import resident_mb
 from datagen.builder import build_world
 from datagen.meshes import ellipsoid, write_obj
 from datagen.pipeline import scene_samples, tasks
-from datagen_fixtures import cache_dir, connect, library, single_object_scene, tiny_config  # noqa: F401
-from manifests.memory import resident_mb
 
 WARM_UP = 6
 MEASURED = 18

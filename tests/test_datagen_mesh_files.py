@@ -10,6 +10,7 @@ import cv2
 import numpy as np
 import pybullet as pb
 import pytest
+from datagen_fixtures import cache_dir  # noqa: F401
 
 import manifests
 from amodal.cli import main
@@ -17,7 +18,6 @@ from datagen.assets import FIT_EXTENT, Library
 from datagen.compose import SceneRanges, compose
 from datagen.mesh_files import read_ply
 from datagen.pipeline import rebuild_world
-from datagen_fixtures import cache_dir  # noqa: F401
 
 SIZE_MM = np.array([100.0, 80.0, 50.0])
 CORNERS = np.array([[x, y, z] for x in (-1, 1) for y in (-1, 1) for z in (-1, 1)], dtype=np.float64) * SIZE_MM / 2

@@ -11,6 +11,7 @@ import cv2
 import numpy as np
 import pybullet as pb
 import pytest
+from datagen_fixtures import cache_dir, camera, connect  # noqa: F401
 
 from datagen import shapes
 from datagen.assets import Library
@@ -23,7 +24,6 @@ from datagen.object_textures import FAMILIES, GROUND_SHARE, VARIANTS, object_tex
 from datagen.pipeline import GenerateConfig
 from datagen.render.pybullet_render import PyBulletRenderer
 from datagen.scene import REFERENCE_IRRADIANCE, Light, Scene, SceneObject, Setup
-from datagen_fixtures import cache_dir, camera, connect  # noqa: F401
 from manifests.errors import ConfigError, InputError
 
 # sha256 of the "o", "v", "vn" lines and the vertex indices of the faces of parametric/<class>/000 of
@@ -232,6 +232,7 @@ def test_pybullet_shows_a_user_meshs_texture_and_keeps_it_when_hiding(printed_sl
 def test_blender_shows_a_user_meshs_texture_untinted(printed_slab, cache_dir):
     pytest.importorskip("bpy")
     import bpy
+
     from datagen.render.blender_render import BlenderConfig, BlenderRenderer
     scene, library = _slab_scene(printed_slab, cache_dir)
     renderer = BlenderRenderer(scene, library, BlenderConfig(samples=4))
@@ -245,6 +246,7 @@ def test_blender_shows_a_user_meshs_texture_untinted(printed_slab, cache_dir):
 def test_blender_prints_a_procedural_texture_with_the_objects_material(cache_dir):
     pytest.importorskip("bpy")
     import bpy
+
     from datagen.render.blender_render import BlenderConfig, BlenderRenderer
     library = Library(cache_dir)
     material = {"roughness": 0.3, "specular": 0.7, "metallic": 0.9}

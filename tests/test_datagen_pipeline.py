@@ -8,11 +8,11 @@ import sys
 import numpy as np
 import pybullet as pb
 import pytest
+from datagen_fixtures import cache_dir, connect, tiny_config  # noqa: F401
+from manifests_fixtures import kill_when_paused
 
 import manifests
 from datagen.pipeline import render_recorded, run, scene_samples, tasks
-from datagen_fixtures import cache_dir, connect, tiny_config  # noqa: F401
-from manifests_fixtures import kill_when_paused
 
 
 def _samples(path):
@@ -102,7 +102,7 @@ def test_resume_after_sigkill(tmp_path, cache_dir):
 
 def test_more_foam_occludes_more(cache_dir):
     rates = []
-    amodal = None
+    amodal = previous = None
     for depth in (0.0, 0.02, 0.05):
         config = tiny_config(cache_dir, scenes=3, views=1, width=128, height=96, setup="tabletop",
                              objects_per_scene=(4, 6), foam_depth=(depth, depth), min_visible_px=1)

@@ -8,6 +8,7 @@ import json
 import numpy as np
 import pybullet as pb
 import pytest
+from datagen_fixtures import cache_dir, connect, tiny_config  # noqa: F401
 
 from datagen.colour_names import linear_to_srgb, srgb_to_linear
 from datagen.colour_temperature import kelvin_to_rgb
@@ -15,7 +16,6 @@ from datagen.compose import LAMP_ELEVATION, LAMP_KELVIN, LIGHT_TOTAL, WINDOW_ELE
 from datagen.pipeline import render_recorded, scene_samples, tasks
 from datagen.rgb_effects import BLUR, CLEAN, JPEG_QUALITY, ON, REFERENCE_WIDTH, apply_effects, draw_effects
 from datagen.scene import REFERENCE_IRRADIANCE
-from datagen_fixtures import cache_dir, connect, tiny_config  # noqa: F401
 
 EFFECTS = tuple(ON)
 

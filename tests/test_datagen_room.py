@@ -13,8 +13,8 @@ import json
 import numpy as np
 import pybullet as pb
 import pytest
-
 from datagen_fixtures import LIGHT, cache_dir, camera, connect  # noqa: F401 (cache_dir: fixture)
+
 from datagen.assets import Library
 from datagen.builder import PLANE_HALF, build_world
 from datagen.compose import TABLE_MOUND_HALF, SceneRanges, compose

@@ -5,15 +5,14 @@ from __future__ import annotations
 
 import numpy as np
 import pybullet as pb
+from datagen_fixtures import cache_dir, connect, library, single_object_scene, tiny_config  # noqa: F401
 
+import manifests
 from datagen.builder import build_world
 from datagen.physics import drop
 from datagen.pipeline import rebuild_world, run
 from datagen.scene import FOAM_PLACEMENT, Foam, Scene
 from datagen.settle import settle_foam
-from datagen_fixtures import cache_dir, connect, library, single_object_scene, tiny_config  # noqa: F401
-
-import manifests
 
 R = 0.00275
 

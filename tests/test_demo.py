@@ -6,12 +6,12 @@ import json
 
 import pytest
 import torch
+from real_fixtures import toy_frames, write_panel
 
 from amodal.cli import main
 from amodal.demo.chain import detections_file
 from benchmarks import text_targets
 from benchmarks.demo_seeds import FROZEN_RECIPE, groups, read_run, table, verdicts
-from real_fixtures import toy_frames, write_panel
 
 
 @pytest.fixture(scope="module")
@@ -53,7 +53,8 @@ def test_quick_demo_writes_the_report(quick_demo):
 
 def test_the_same_job_resumes_and_another_is_refused(quick_demo, capsys):
     out = quick_demo
-    saved = {p: p.stat().st_mtime_ns for p in sorted((out / "eval").glob("*.json")) + sorted((out / "grasp").glob("*.json"))}
+    saved = {p: p.stat().st_mtime_ns
+             for p in sorted((out / "eval").glob("*.json")) + sorted((out / "grasp").glob("*.json"))}
     before = (out / "report.md").read_text()
     assert main(["demo", "--out", str(out), "--quick", "--real", str(out.parent / "panel")]) == 0
     assert "wrote" in capsys.readouterr().out
@@ -84,7 +85,8 @@ def test_a_changed_segmenter_makes_its_detections_recomputed(quick_demo, tmp_pat
     assert detections_file(changed, heldout) == changed.parent / found.name
     assert (changed.parent / found.name).stat().st_mtime_ns != copied, "the detections were made again"
     record = json.loads((changed.parent / "heldout-detections.json").read_text())
-    assert record["segmenter_sha256"] != json.loads((out / "segment/heldout-detections.json").read_text())["segmenter_sha256"]
+    assert record["segmenter_sha256"] != json.loads(
+        (out / "segment/heldout-detections.json").read_text())["segmenter_sha256"]
 
 
 def test_the_seed_benchmarks_read_the_demo_folder(quick_demo, capsys):

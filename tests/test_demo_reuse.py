@@ -2,10 +2,11 @@
 same manifest (its sha256), a report fed detections on the same detections file."""
 import json
 
-from amodal.evaluation.reuse import cached, made_from
 from eval_fixtures import random_sample, write_manifest
+
 from amodal.evaluation import BASELINES, Detections, DetectionsFile, evaluate, write_detections
 from amodal.evaluation.detections import ground_truth
+from amodal.evaluation.reuse import cached, made_from
 
 
 def first_only(found: Detections) -> Detections:

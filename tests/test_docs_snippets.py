@@ -1,4 +1,4 @@
-"""The Python snippets of docs/API.md and of the README's first section run as written, in order,
+"""The Python snippets of docs/API.md, docs/ARCHITECTURE.md and of the README's first section run as written, in order,
 in an empty folder: documentation that cannot drift from the code."""
 import re
 import subprocess
@@ -25,6 +25,16 @@ def test_the_api_page_runs(tmp_path):
     done = run_as_one_script("\n".join(blocks), tmp_path)
     assert done.returncode == 0, done.stderr[-3000:]
     assert "mIoU full: convex hull" in done.stdout and "{'Good':" in done.stdout
+
+
+def test_the_architecture_page_runs(tmp_path):
+    blocks = snippets((ROOT / "docs/ARCHITECTURE.md").read_text())
+    assert len(blocks) >= 5
+    done = run_as_one_script("\n".join(blocks), tmp_path)
+    assert done.returncode == 0, done.stderr[-3000:]
+    out = done.stdout
+    assert "1 image converted by the boxes format" in out and "grey renderer: True" in out, out
+    assert "grown mIoU full:" in out and "dilate:3 resolves: True" in out, out
 
 
 def test_the_readme_first_section_runs(tmp_path):

@@ -4,12 +4,11 @@ import hashlib
 
 import numpy as np
 import pytest
+from eval_fixtures import hand_sample, random_sample, write_manifest
 
 import manifests
-
-from eval_fixtures import hand_sample, random_sample, write_manifest
-from amodal.predictors import resolve
 from amodal.evaluation import evaluate
+from amodal.predictors import resolve
 
 
 @pytest.fixture(scope="module")
@@ -24,8 +23,8 @@ def checkpoint_path(tmp_path_factory):
     config = {"modality": "depth", "fusion": "linear", "backbone": "resnet18", "size": 32,
               "crop_box": "visible"}
     path = tmp_path_factory.mktemp("ckpt") / "tiny.pt"
-    checkpoint.save(path, config=config, step=0, model=model.state_dict(), backbone_init="random",
-                    train_state={})
+    checkpoint.FORMAT.save(path, config=config, step=0, model=model.state_dict(), backbone_init="random",
+                           train_state={})
     return path
 
 

@@ -3,11 +3,11 @@ import json
 
 import numpy as np
 import pytest
+from eval_fixtures import hand_sample, random_sample, write_manifest
 
 import amodal.evaluation
 import manifests
 from amodal.cli import main
-from eval_fixtures import hand_sample, random_sample, write_manifest
 
 
 @pytest.fixture(scope="module")

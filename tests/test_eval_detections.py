@@ -3,8 +3,8 @@ IoU, a missed instance scores IoU 0, a false detection lowers the per-image prec
 fed masks' own quality is reported."""
 import numpy as np
 import pytest
-
 from eval_fixtures import hand_sample, random_sample, rect, write_manifest
+
 from amodal.evaluation import BASELINES, Detections, evaluate, write_detections
 from amodal.evaluation.detections import DetectionsFile, detected_sample, ground_truth, match
 

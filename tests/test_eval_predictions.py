@@ -4,10 +4,10 @@ import json
 
 import numpy as np
 import pytest
+from eval_fixtures import hand_sample, random_sample, write_manifest
 
 import manifests
 from amodal.cli import main
-from eval_fixtures import hand_sample, random_sample, write_manifest
 from amodal.evaluation.baselines import BASELINES
 from manifests.validate import validate
 

@@ -5,13 +5,13 @@ import re
 
 import numpy as np
 import pytest
-
 from eval_fixtures import hand_sample, make_sample, random_sample, rect, stack, write_manifest
-from amodal.predictors import resolve
+
+import manifests
 from amodal.evaluation import BASELINES, Detections, baselines, evaluate, render_markdown, write_detections
 from amodal.evaluation.detections import ground_truth
 from amodal.evaluation.runner import run_images
-import manifests
+from amodal.predictors import resolve
 from manifests.errors import InputError
 
 SCENE_KEYS = ("overlap_p", "overlap_r", "overlap_f", "boundary_p", "boundary_r", "boundary_f", "f75", "miou")

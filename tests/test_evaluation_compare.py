@@ -3,8 +3,7 @@ test per pair or per object, the t-test over seeds, row pairing, the scene of an
 import numpy as np
 import pytest
 
-from amodal.evaluation.compare import (bootstrap_difference, paired, paired_t_test, scenes_of, sign_test,
-                                       unit_sign_test)
+from amodal.evaluation.compare import bootstrap_difference, paired, paired_t_test, scenes_of, sign_test, unit_sign_test
 
 
 def test_rows_pair_by_key_and_instance_and_skip_missing_values():

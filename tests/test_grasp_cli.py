@@ -3,10 +3,10 @@ import json
 
 import cv2
 import pytest
+from grasp_fixtures import box_sample, plain_sample, write_manifest
 
 import amodal.grasp
 from amodal.cli import main
-from grasp_fixtures import box_sample, plain_sample, write_manifest
 
 
 @pytest.fixture(scope="module")

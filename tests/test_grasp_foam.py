@@ -3,9 +3,9 @@ is grasped with the foam off and on. Expanded polystyrene pushes back on the han
 to change the outcome; a heap of dense grains stops the hand and pins the carton."""
 import numpy as np
 import pytest
-
 from foam_fixtures import buried_box_sample
 from grasp_fixtures import library
+
 from amodal.grasp.foam_contact import FoamContactConfig, Surface, window_spheres
 from amodal.grasp.runner import ReplayConfig, replay_trial
 
@@ -36,7 +36,8 @@ def test_fingers_push_through_3cm_of_foam(lib):
     assert "foam" not in off and off["outcome"] == "Good"
     assert light["outcome"] == "Good" and light["foam"]["bodies"] > 50 and light["foam"]["sunk"] > 10
     assert 0.05 < light["foam"]["peak_hand_push"] < 1.0, "polystyrene pushes back, but weakly"
-    assert dense["foam"]["peak_hand_push"] > 3.0 and dense["outcome"] == "Fail", "the guarded descent stops in dense grains"
+    assert dense["foam"]["peak_hand_push"] > 3.0 and dense["outcome"] == "Fail", \
+        "the guarded descent stops in dense grains"
     assert dense["rise"] < 0.01
 
 
@@ -64,8 +65,9 @@ def test_window_and_surface_of_the_foam():
 
 
 def test_replay_rejects_an_unknown_foam_physics(lib, tmp_path):
-    from amodal.grasp.runner import replay
     from grasp_fixtures import box_sample, write_manifest
+
+    from amodal.grasp.runner import replay
     from manifests.errors import ConfigError
     root, _ = lib
     manifest = write_manifest(tmp_path / "m", [box_sample(root)], root / "objects")

@@ -2,8 +2,16 @@
 import numpy as np
 import pytest
 
-from amodal.grasp.points import (GraspPointError, back_project, grasp_pixel, principal_axes, project,
-                                 robust_depth, top_grasp, yaw_of)
+from amodal.grasp.points import (
+    GraspPointError,
+    back_project,
+    grasp_pixel,
+    principal_axes,
+    project,
+    robust_depth,
+    top_grasp,
+    yaw_of,
+)
 from manifests.errors import InputError
 
 K = np.array([[600.0, 0.0, 319.5], [0.0, 600.0, 239.5], [0.0, 0.0, 1.0]])

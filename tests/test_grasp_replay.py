@@ -2,8 +2,8 @@
 the outcome repeats exactly, and what cannot be grasped is a Fail with its reason."""
 import numpy as np
 import pytest
-
 from grasp_fixtures import box_sample, library
+
 from amodal.grasp.kinova import ArmConfig
 from amodal.grasp.regions import split_regions
 from amodal.grasp.runner import ReplayConfig, replay_trial

@@ -9,19 +9,28 @@ import json
 
 import numpy as np
 import pytest
+from grasp_fixtures import write_manifest
+from target_fixtures import cartons_sample
 
 import amodal.grasp
 from amodal.cli import main
 from amodal.evaluation.baselines import visible
 from amodal.evaluation.detections import Detections, DetectionsFile, ground_truth, write_detections
 from amodal.grasp.runner import ReplayConfig, render_markdown
-from amodal.grasp.targets import (AMBIGUOUS, NOT_FOUND, SELECTED, Target, detection_names, nameable, parse_target,
-                           select, select_detection)
-from amodal.grasp.trials import select_target_trials
-from grasp_fixtures import write_manifest
+from amodal.grasp.targets import (
+    AMBIGUOUS,
+    NOT_FOUND,
+    SELECTED,
+    Target,
+    detection_names,
+    nameable,
+    parse_target,
+    select,
+    select_detection,
+)
+from amodal.grasp.trial_selection import select_target_trials
 from manifests import load
 from manifests.errors import InputError
-from target_fixtures import cartons_sample
 
 CATEGORIES = ["bowl", "power_drill"]
 
@@ -115,7 +124,8 @@ def test_each_picks_only_uniquely_named_objects(cartons):
 
 def test_the_named_object_is_grasped(cartons):
     _, manifest, cache = cartons
-    report = amodal.grasp.replay(manifest, visible, ReplayConfig(scene="multi", target="blue box", cache_dir=str(cache)))
+    report = amodal.grasp.replay(manifest, visible,
+                                 ReplayConfig(scene="multi", target="blue box", cache_dir=str(cache)))
     trial = report["trials"][0]
     assert report["table"]["total"] == {"Good": 1, "Poor": 0, "Fail": 0, "Wrong object": 0}
     assert trial["instance_id"] == 2 and trial["target"] == "blue box" and trial["detection"] == 1
@@ -127,8 +137,8 @@ def test_the_named_object_is_grasped(cartons):
 def test_a_detection_of_another_object_lifts_the_wrong_object(cartons, tmp_path):
     sample, manifest, cache = cartons
     wrong = DetectionsFile(detections_file(tmp_path / "wrong.npz", sample.visible_masks[[0]], ids=[2]))
-    report = amodal.grasp.replay(manifest, visible, ReplayConfig(scene="multi", target="blue box", cache_dir=str(cache)),
-                          visible=wrong)
+    report = amodal.grasp.replay(manifest, visible,
+                                 ReplayConfig(scene="multi", target="blue box", cache_dir=str(cache)), visible=wrong)
     trial = report["trials"][0]
     assert trial["outcome"] == "Wrong object" and trial["lifted_object"] == 0 and trial["region"] is None
     assert trial["reason"] == "held object 0 (a box), not the target"
@@ -153,8 +163,9 @@ def test_a_target_found_by_class_probability_is_grasped(cartons, tmp_path):
     sample, manifest, cache = cartons
     path = tmp_path / "bricks.npz"
     write_detections(path, {"cartons": brick_detections(sample, [0.2, 0.3, 0.2])})
-    report = amodal.grasp.replay(manifest, visible, ReplayConfig(scene="multi", target="blue box", cache_dir=str(cache)),
-                          visible=DetectionsFile(path))
+    report = amodal.grasp.replay(manifest, visible,
+                                 ReplayConfig(scene="multi", target="blue box", cache_dir=str(cache)),
+                                 visible=DetectionsFile(path))
     trial = report["trials"][0]
     assert (trial["outcome"], trial["detection"], trial["matches"]) == ("Good", 1, [1])
 

@@ -10,6 +10,9 @@ import cv2
 import numpy as np
 import pytest
 import torch
+from eval_fixtures import random_sample, write_manifest
+from lacnet_fixtures import one_thread, tiny_config, write_synthetic  # noqa: F401
+from segment_fixtures import TINY
 
 import manifests
 from amodal.cli import build_parser, main
@@ -19,18 +22,24 @@ from amodal.segment.model import build_model, schedule_of
 from amodal.segment.presets import RESNET50_FPN
 from amodal.segment.train import TrainConfig as SegmentConfig
 from amodal.segment.train import check_config as check_segment_config
-from eval_fixtures import random_sample, write_manifest
 from lacnet import checkpoint as lacnet_checkpoint
 from lacnet.data import InstanceCrops, resize_mask
-from lacnet.image_augment import (EDGE_BAND, KINECT_LIKE, OPS, ImageAugment, augment_rgbd, edge_band,
-                                  jitter_box, op_rng, scale_crop)
+from lacnet.image_augment import (
+    EDGE_BAND,
+    KINECT_LIKE,
+    OPS,
+    ImageAugment,
+    augment_rgbd,
+    edge_band,
+    jitter_box,
+    op_rng,
+    scale_crop,
+)
 from lacnet.model import LACNet
 from lacnet.predict import load_predictor
 from lacnet.presets import CPU_SMALL, PAPER
 from lacnet.train import TrainConfig, check_config
-from lacnet_fixtures import one_thread, tiny_config, write_synthetic  # noqa: F401
 from manifests.errors import ConfigError
-from segment_fixtures import TINY
 
 H, W = 72, 96
 RGB_OPS = ("brightness", "contrast", "saturation", "hue", "blur", "rgb_noise")
@@ -207,7 +216,7 @@ def test_segmenter_training_images_are_augmented_and_validation_ones_not(tmp_pat
     clean = VisibleInstances(manifest, "train")
     moved_any = False
     for i in range(3):
-        (a, ta), (b, tb), (c, tc) = plain[i], photo[i], scaled[i]
+        (a, ta), (b, tb), (_, tc) = plain[i], photo[i], scaled[i]
         assert all(torch.equal(ta[k], tb[k]) for k in ta), "photometric ops leave the targets alone"
         assert not torch.equal(a, b)
         moved = tc["masks"].numpy().astype(bool)
@@ -224,7 +233,8 @@ def test_segmenter_training_images_are_augmented_and_validation_ones_not(tmp_pat
 
 def test_the_trainers_train_with_their_config_options(tmp_path):
     from amodal.segment.train import Trainer as SegmentTrainer
-    from lacnet.train import Ranks, Trainer
+    from lacnet.train import Trainer
+    from lacnet.training import Ranks
     manifest = write_synthetic(tmp_path / "data", images=2)
     config = tiny_config(manifest, tmp_path / "lacnet", hue=0.1)
     crops = Trainer(config, Ranks.start("cpu"), resume=False).crops
@@ -277,8 +287,8 @@ def test_checkpoints_record_the_options_and_old_ones_without_them_still_load(tmp
     model = LACNet(backbone="resnet10", mask_scales=True, upsample="bilinear", depth_backbone="resnet10",
                    layer4_stride=2)
     for name, cfg in (("new.pt", asdict(config)), ("old.pt", old_config(config, NEW_LACNET))):
-        lacnet_checkpoint.save(tmp_path / name, config=cfg, step=1, model=model.state_dict(), backbone_init="random",
-                               train_state={})
+        lacnet_checkpoint.FORMAT.save(tmp_path / name, config=cfg, step=1, model=model.state_dict(),
+                                      backbone_init="random", train_state={})
     assert lacnet_checkpoint.load(tmp_path / "new.pt")["config"]["depth_noise"] == KINECT_LIKE.depth_noise
     old, _ = lacnet_checkpoint.load_model(tmp_path / "old.pt")
     assert all(torch.equal(v, model.state_dict()[k]) for k, v in old.state_dict().items())
@@ -288,8 +298,8 @@ def test_checkpoints_record_the_options_and_old_ones_without_them_still_load(tmp
     torch.manual_seed(0)
     net = build_model(seg, num_classes=3, input="rgbd")
     for name, cfg in (("seg-new.pt", asdict(seg)), ("seg-old.pt", old_config(seg, NEW_SEGMENT))):
-        segment_checkpoint.save(tmp_path / name, config=cfg, classes=["box", "mug"], step=1, model=net.state_dict(),
-                                backbone_init="random", train_state={})
+        segment_checkpoint.FORMAT.save(tmp_path / name, config=cfg, classes=["box", "mug"], step=1,
+                                       model=net.state_dict(), backbone_init="random", train_state={})
     assert segment_checkpoint.load(tmp_path / "seg-new.pt")["config"]["scale_jitter"] == 0.25
     loaded, payload = segment_checkpoint.load_model(tmp_path / "seg-old.pt")
     assert all(torch.equal(v, net.state_dict()[k]) for k, v in loaded.state_dict().items())

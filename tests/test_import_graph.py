@@ -1,11 +1,14 @@
-"""No import circle anywhere in the installed packages, imports inside functions included, and
-nothing but ``python -m amodal`` imports the command line."""
+"""No import circle anywhere in the installed packages, imports inside functions included,
+nothing but ``python -m amodal`` imports the command line, and no layer below ``amodal``
+(manifests, datagen, converters, lacnet) imports ``amodal`` anywhere."""
 import ast
 import importlib.util
 import sys
 from pathlib import Path
 
 PACKAGES = ("amodal", "converters", "datagen", "lacnet", "manifests")
+# the layers below amodal: none of their modules may import it, not even inside a function
+BELOW_AMODAL = ("manifests", "datagen", "converters", "lacnet")
 
 
 def module_files(root: Path, packages: tuple[str, ...]) -> dict[str, Path]:
@@ -76,6 +79,18 @@ def cycles(graph: dict[str, set[str]]) -> list[list[str]]:
     return found
 
 
+def imports_from_above(graph: dict[str, set[str]], below: tuple[str, ...] = BELOW_AMODAL,
+                       above: str = "amodal") -> dict[str, list[str]]:
+    """``{module of the packages below: the modules of package above it imports}``, for each
+    module that imports any."""
+    def within(name: str, package: str) -> bool:
+        return name == package or name.startswith(package + ".")
+
+    found = {module: sorted(t for t in targets if within(t, above))
+             for module, targets in graph.items() if any(within(module, p) for p in below)}
+    return {module: hits for module, hits in found.items() if hits}
+
+
 def installed_root() -> Path:
     return Path(importlib.util.find_spec("manifests").origin).parents[1]
 
@@ -102,6 +117,25 @@ def test_a_circle_through_an_import_inside_a_function_is_found(tmp_path):
     graph = import_graph(module_files(tmp_path, ("pkg",)))
     assert graph["pkg.sub.b"] == {"pkg.c"}
     assert cycles(graph) == [["pkg.a", "pkg.c", "pkg.sub.b"]]
+
+
+def test_no_layer_below_amodal_imports_amodal():
+    graph = import_graph(module_files(installed_root(), PACKAGES))
+    assert {"lacnet.train", "lacnet.training", "datagen.pipeline", "converters", "manifests"} <= set(graph)
+    assert imports_from_above(graph) == {}
+
+
+def test_an_amodal_import_below_it_is_found_inside_a_function_too(tmp_path):
+    for package in ("amodal", "amodal/evaluation", "lacnet", "datagen"):
+        (tmp_path / package).mkdir(parents=True)
+        (tmp_path / package / "__init__.py").write_text("")
+    (tmp_path / "amodal" / "evaluation" / "metrics.py").write_text("import lacnet.train\n")
+    (tmp_path / "lacnet" / "train.py").write_text("import datagen\n\ndef validate():\n"
+                                                  "    from amodal.evaluation.metrics import instance_miou\n")
+    (tmp_path / "datagen" / "__init__.py").write_text("import amodal\n")
+    graph = import_graph(module_files(tmp_path, ("amodal", "lacnet", "datagen")))
+    assert imports_from_above(graph) == {"datagen": ["amodal"], "lacnet.train": ["amodal.evaluation.metrics"]}
+    assert imports_from_above(graph, below=("lacnet",)) == {"lacnet.train": ["amodal.evaluation.metrics"]}
 
 
 def test_benchmarks_import_no_test_module():

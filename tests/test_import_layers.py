@@ -5,7 +5,6 @@ import sys
 import textwrap
 
 import pytest
-
 from eval_fixtures import hand_sample, write_manifest
 
 
@@ -26,7 +25,8 @@ def test_evaluation_imports_and_runs_without_torch(tmp_path):
 
 
 def test_the_command_line_starts_without_torch_pybullet_or_bpy():
-    script = ("import sys; import amodal.cli; amodal.cli.build_parser(); import amodal.grasp.points, amodal.grasp.regions; "
+    script = ("import sys; import amodal.cli; amodal.cli.build_parser(); "
+              "import amodal.grasp.points, amodal.grasp.regions; "
               "print(sorted({'torch', 'pybullet', 'bpy'} & set(sys.modules)))")
     done = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True)
     assert done.returncode == 0, done.stderr

@@ -5,14 +5,24 @@ import cv2
 import numpy as np
 import pytest
 import torch
+from lacnet_fixtures import one_thread, write_synthetic  # noqa: F401
 from torch.utils.data import DataLoader
 
 import manifests
 from lacnet.augment import _perturb, augment_visible
-from lacnet.data import (DEPTH_FAR, DEPTH_NEAR, IMAGENET_MEAN, IMAGENET_STD, ImageGroupedSampler,
-                         InstanceCrops, crop_window, normalise_depth, normalise_rgb, paste_back,
-                         resize_mask)
-from lacnet_fixtures import one_thread, write_synthetic  # noqa: F401
+from lacnet.data import (
+    DEPTH_FAR,
+    DEPTH_NEAR,
+    IMAGENET_MEAN,
+    IMAGENET_STD,
+    ImageGroupedSampler,
+    InstanceCrops,
+    crop_window,
+    normalise_depth,
+    normalise_rgb,
+    paste_back,
+    resize_mask,
+)
 from manifests.errors import InputError
 
 

@@ -4,9 +4,9 @@ from __future__ import annotations
 import pytest
 import torch
 import torchvision
+from lacnet_fixtures import one_thread  # noqa: F401
 
 from lacnet.model import LACNet, ResNetStages
-from lacnet_fixtures import one_thread  # noqa: F401
 from manifests.errors import InputError
 
 # torchvision's published totals (ImageNet classifier included) and its fc layer size.

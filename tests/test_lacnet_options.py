@@ -7,6 +7,7 @@ import json
 import numpy as np
 import pytest
 import torch
+from lacnet_fixtures import one_thread, synthetic_sample, write_synthetic  # noqa: F401
 from torch import nn
 
 from amodal.cli import main
@@ -15,7 +16,6 @@ from lacnet.model import LACNet
 from lacnet.predict import CheckpointPredictor, load_predictor
 from lacnet.presets import PAPER, PAPER_OPTIONS
 from lacnet.train import TrainConfig, dice_loss, loss_terms
-from lacnet_fixtures import one_thread, synthetic_sample, write_synthetic  # noqa: F401
 from manifests.errors import ConfigError
 
 
@@ -171,8 +171,8 @@ def test_flip_average_averages_a_crop_with_its_mirror_image():
 
 def test_reports_record_the_prediction_options_and_grasps_predict_without_the_average(tmp_path):
     from amodal.demo.replays import GraspJob
-    from amodal.evaluation.reuse import cached, current, made_from
     from amodal.evaluation import BASELINES, evaluate
+    from amodal.evaluation.reuse import cached, current, made_from
     manifest = write_synthetic(tmp_path / "data", images=2, val_images=0)
     assert main(["train", str(manifest), "--preset", "cpu-small", "--size", "32", "--batch-size", "2",
                  "--steps", "1", "--warmup-steps", "1", "--out", str(tmp_path / "run")]) == 0

@@ -5,13 +5,13 @@ import cv2
 import numpy as np
 import pytest
 import torch
+from lacnet_fixtures import one_thread, synthetic_sample, tiny_config, write_synthetic  # noqa: F401
 from torch import nn
 
 import manifests
 from amodal.cli import main
 from lacnet.predict import CheckpointPredictor, load_predictor
 from lacnet.train import train
-from lacnet_fixtures import one_thread, synthetic_sample, tiny_config, write_synthetic  # noqa: F401
 from manifests.errors import InputError
 
 

@@ -27,7 +27,7 @@ def test_two_workers_give_every_sample_of_the_split_in_order(manifest):
     assert first["rgb"].shape == (2, 3, 40, 48) and first["rgb"].dtype == torch.uint8
     assert first["depth"].shape == (2, 1, 40, 48) and first["depth"].dtype == torch.float32
     for b, batch in enumerate(batches):
-        for j, key in enumerate(batch["key"]):
+        for j in range(len(batch["key"])):
             s = truth[2 * b + j]
             assert np.array_equal(batch["rgb"][j].permute(1, 2, 0).numpy(), s.rgb)
             assert np.array_equal(batch["depth"][j, 0].numpy(), s.depth)

@@ -9,12 +9,16 @@ from pathlib import Path
 
 import pytest
 import torch
+from lacnet_fixtures import one_thread, tiny_config, write_synthetic  # noqa: F401
 
 from amodal.cli import main
+from amodal.evaluation.validation import instance_scores, instance_validation
 from lacnet import checkpoint
 from lacnet.model import LACNet
-from lacnet.train import amp_settings, cpu_has_bf16, train, validate, warmup_linear
-from lacnet_fixtures import one_thread, tiny_config, write_synthetic  # noqa: F401
+from lacnet.predict import CheckpointPredictor
+from lacnet.schedule import warmup_linear
+from lacnet.train import train
+from lacnet.training import amp_settings, cpu_has_bf16
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -42,7 +46,7 @@ def cli_train(manifest: Path, out: Path, *extra: str) -> int:
 def test_a_few_steps_reduce_the_loss(manifest, tmp_path):
     config = tiny_config(manifest, tmp_path / "run", steps=16, lr=2e-3, val_manifest=str(manifest),
                          val_every=16)
-    train(config)
+    train(config, validate=instance_validation(config))
     seq = [loss for _, loss in losses(tmp_path / "run")]
     assert len(seq) == 16
     assert sum(seq[-4:]) / 4 < 0.8 * sum(seq[:4]) / 4
@@ -52,7 +56,9 @@ def test_a_few_steps_reduce_the_loss(manifest, tmp_path):
     untrained = LACNet(modality=config.modality, fusion=config.fusion, backbone=config.backbone,
                        mask_scales=config.mask_scales, upsample=config.upsample,
                        depth_backbone=config.depth_backbone, layer4_stride=config.layer4_stride)
-    before = validate(untrained.eval(), config, torch.device("cpu"))
+    before = instance_scores(CheckpointPredictor(untrained.eval(), size=config.size, union_visible=config.union_visible,
+                                                 flip_average=config.flip_average),
+                             config.val_manifest, config.val_split, images=config.val_images)
     assert val["instances"] == before["instances"] > 0
     assert val["miou_full"] > before["miou_full"] + 5, (val, before)
     assert json.loads((tmp_path / "run" / "config.json").read_text())["size"] == 32
@@ -84,13 +90,15 @@ def test_cli_refuses_reuse_changed_options_and_bad_batches(manifest, tmp_path, c
 
 def test_every_train_option_reaches_its_config_field(tmp_path, capsys):
     import dataclasses
+
     from amodal.cli import build_parser
     from lacnet.train import TrainConfig
     argv = ["train", "m", "--out", "o", "--preset", "cpu-small", "--mask-scales", "off",
             "--union-visible", "off", "--flip-average", "on", "--workers", "3", "--no-amp", "--lr", "0.5"]
     args = build_parser().parse_args(argv)
     fields = {f.name for f in dataclasses.fields(TrainConfig)}
-    options = set(vars(args)) - {"command", "debug", "func", "resume", "stop_after", "manifest_option", "dataset_required"}
+    options = set(vars(args)) - {"command", "debug", "func", "resume", "stop_after", "manifest_option",
+                                 "dataset_required"}
     assert options <= fields, f"options without a TrainConfig field: {sorted(options - fields)}"
     assert len(options) > 25
     values = {k: v for k, v in vars(args).items() if k in fields}

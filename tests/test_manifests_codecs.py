@@ -2,6 +2,7 @@
 import h5py
 import numpy as np
 import pytest
+from manifests_fixtures import random_sample
 from pycocotools import mask as mask_utils
 
 import manifests
@@ -9,7 +10,6 @@ from manifests import codecs
 from manifests.errors import InputError
 from manifests.sample import mask_areas, mask_boxes, occluded_rates
 from manifests.shard import _label_map, write_sample
-from manifests_fixtures import random_sample
 
 
 def plain_crop(mask: np.ndarray) -> list[int]:

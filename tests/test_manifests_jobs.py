@@ -4,11 +4,11 @@ import sys
 from pathlib import Path
 
 import pytest
+from manifests_fixtures import kill_when_paused, run_job
 
 import manifests
 from manifests.merge import merge
 from manifests.validate import validate
-from manifests_fixtures import kill_when_paused, run_job
 
 
 def tree(out: Path) -> dict:

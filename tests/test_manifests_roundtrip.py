@@ -1,11 +1,11 @@
 """Round trip of samples through real HDF5 shards: masks bit-exact, depth exact, tables kept."""
 import numpy as np
 import pytest
+from manifests_fixtures import random_sample
 
 import manifests
 from manifests.errors import InputError
 from manifests.sample import mask_boxes
-from manifests_fixtures import random_sample
 
 
 def assert_same(a: manifests.Sample, b: manifests.Sample) -> None:

@@ -5,15 +5,14 @@ import json
 
 import numpy as np
 import pytest
+from manifests_fixtures import random_sample, run_job
 
 import manifests
 from amodal.cli import main
 from datagen.toy_scenes import write_synthetic
 from manifests.merge import merge
-from manifests.schema import (RULES, UnsupportedSchema, check_manifest, json_path, load_schema,
-                              unsupported_keywords)
+from manifests.schema import RULES, UnsupportedSchema, check_manifest, json_path, load_schema, unsupported_keywords
 from manifests.validate import validate
-from manifests_fixtures import random_sample, run_job
 
 try:
     import jsonschema

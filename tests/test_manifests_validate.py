@@ -5,10 +5,10 @@ import shutil
 import h5py
 import numpy as np
 import pytest
+from manifests_fixtures import random_sample
 
 import manifests
 from manifests.validate import validate
-from manifests_fixtures import random_sample
 
 
 @pytest.fixture()

@@ -4,10 +4,10 @@ import json
 import os
 
 import pytest
+from manifests_fixtures import produce
 
 from manifests import jobs
 from manifests.worker_pool import run_unordered
-from manifests_fixtures import produce
 
 
 def test_each_worker_serves_at_most_its_limit():

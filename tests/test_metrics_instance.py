@@ -3,8 +3,8 @@ import math
 
 import numpy as np
 import pytest
-
 from eval_fixtures import random_sample, rect, stack
+
 from amodal.evaluation import metrics
 from manifests.errors import InputError
 

@@ -1,11 +1,11 @@
 """amodal occlude: objects of a real frame pasted over others give known amodal masks."""
 import numpy as np
 import pytest
+from convert_fixtures import digest, run_cli
+from real_fixtures import toy_frames, write_panel
 
 import manifests
-from convert_fixtures import digest, run_cli
 from converters.occlusion_paste import PASTED, choose_shift
-from real_fixtures import toy_frames, write_panel
 
 
 @pytest.fixture(scope="module")

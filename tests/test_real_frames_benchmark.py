@@ -6,6 +6,9 @@ import json
 
 import numpy as np
 import pytest
+from convert_fixtures import run_cli
+from lacnet_fixtures import one_thread  # noqa: F401
+from real_fixtures import LABELS_NOTE, toy_frames, write_demo, write_panel
 
 import manifests
 from amodal.demo.real_frames import REPORT, demo_panel_report, labels_note, segmenter_scores
@@ -13,9 +16,6 @@ from amodal.demo.report_real import real_section
 from amodal.evaluation.detections import ground_truth
 from amodal.evaluation.visible_recall import recall_precision
 from benchmarks.real_frames import main
-from convert_fixtures import run_cli
-from lacnet_fixtures import one_thread  # noqa: F401
-from real_fixtures import LABELS_NOTE, toy_frames, write_demo, write_panel
 
 
 @pytest.fixture(scope="module")

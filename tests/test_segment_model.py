@@ -4,19 +4,19 @@ from __future__ import annotations
 import numpy as np
 import pytest
 import torch
+from eval_fixtures import hand_sample
+from lacnet_fixtures import one_thread  # noqa: F401
+from segment_fixtures import TINY, write_scenes
 from torchvision.models import resnet18, resnet34
 from torchvision.ops.misc import FrozenBatchNorm2d
 
 import manifests
-from eval_fixtures import hand_sample
-from lacnet_fixtures import one_thread  # noqa: F401
-from manifests.errors import ConfigError, InputError
 from amodal.segment.data import EpochBatches, VisibleInstances, class_names, depth_channel, flip, image_tensor, targets
 from amodal.segment.heads import ForegroundRoIHeads
 from amodal.segment.model import build_model, read_backbone
 from amodal.segment.presets import CPU_SMALL, RESNET50_FPN, get_preset
-from segment_fixtures import TINY, write_scenes
 from amodal.segment.train import TrainConfig
+from manifests.errors import ConfigError, InputError
 
 
 def tiny_schedule(**overrides):

@@ -7,18 +7,18 @@ import cv2
 import numpy as np
 import pytest
 import torch
+from lacnet_fixtures import one_thread  # noqa: F401
+from segment_fixtures import NO_AUGMENT, TINY, tiny_config, write_scenes
 
 import manifests
 from amodal.cli import build_parser, main
 from amodal.evaluation.detections import DetectionsFile, ground_truth
-from lacnet_fixtures import one_thread  # noqa: F401
 from amodal.segment import checkpoint
-from amodal.segment.evaluate import visible_scores
-from manifests.frame import frame_key, read_frame
 from amodal.segment.data import image_tensor
+from amodal.segment.evaluate import visible_scores
 from amodal.segment.predict import detect, load_segmenter, predict_frame, predict_manifest
 from amodal.segment.train import train
-from segment_fixtures import NO_AUGMENT, TINY, tiny_config, write_scenes
+from manifests.frame import frame_key, read_frame
 
 
 @pytest.fixture(scope="module")

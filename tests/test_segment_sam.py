@@ -8,13 +8,13 @@ import pytest
 import torch
 
 pytest.importorskip("segment_anything", reason="segment-anything is not installed (pip install -e '.[sam]')")
+from eval_fixtures import make_sample, rect, stack  # noqa: E402
 from segment_anything.build_sam import _build_sam  # noqa: E402
 
-from amodal.visible_sources import resolve_visible  # noqa: E402
-from eval_fixtures import make_sample, rect, stack  # noqa: E402
 from amodal.evaluation.detections import Detections, ground_truth, match  # noqa: E402
-from manifests.errors import InputError  # noqa: E402
 from amodal.segment.sam import SamSource, load_sam, sam_config, xyxy_boxes  # noqa: E402
+from amodal.visible_sources import resolve_visible  # noqa: E402
+from manifests.errors import InputError  # noqa: E402
 
 TINY = {"encoder_embed_dim": 32, "encoder_depth": 2, "encoder_num_heads": 2, "encoder_global_attn_indexes": [1]}
 H, W = 40, 72  # non-square: SAM resizes to 569 x 1024

@@ -6,14 +6,14 @@ from pathlib import Path
 
 import pytest
 import torch
-
 from lacnet_fixtures import one_thread  # noqa: F401
-from manifests.errors import InputError
+from segment_fixtures import NO_AUGMENT, tiny_config, write_scenes
+
 from amodal.segment import checkpoint
 from amodal.segment.evaluate import visible_scores
 from amodal.segment.predict import load_segmenter
 from amodal.segment.train import train
-from segment_fixtures import NO_AUGMENT, tiny_config, write_scenes
+from manifests.errors import InputError
 
 
 @pytest.fixture(scope="module")

@@ -91,7 +91,7 @@ def _page_data(task: dict, sample: manifests.Sample, predicted: list | None,
     table = describe.instance_table(sample, _ious(task, key))
     visible, amodal = pictures.mask_runs(sample.visible_masks), pictures.mask_runs(sample.amodal_masks)
     for k, (row, colour) in enumerate(zip(table, palette(len(sample)))):
-        row.update(paint="#%02x%02x%02x" % tuple(int(c) for c in colour), visible=visible[k], amodal=amodal[k],
+        row.update(paint="#" + "".join(f"{int(c):02x}" for c in colour), visible=visible[k], amodal=amodal[k],
                    predicted=None if predicted is None else predicted[k])
     return {"key": key, "split": task["splits"].get(key), "title": task["title"], "method": task["method"],
             "grasp_masks": task["grasp_masks"], "prev": neighbours[0], "next": neighbours[1],

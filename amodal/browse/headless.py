@@ -8,9 +8,9 @@ from __future__ import annotations
 
 import shutil
 import tempfile
+from collections.abc import Iterator
 from contextlib import contextmanager
 from pathlib import Path
-from typing import Iterator
 
 CHROMIUM = ("chromium", "chromium-browser")
 DRIVER = "chromedriver"
@@ -35,7 +35,7 @@ def missing() -> str | None:
 
 
 @contextmanager
-def chromium(width: int = 1280, height: int = 900) -> Iterator["object"]:
+def chromium(width: int = 1280, height: int = 900) -> Iterator[object]:
     """A selenium WebDriver of a new headless Chromium window ``width`` x ``height``; quits on exit."""
     from selenium import webdriver
     from selenium.webdriver.chrome.service import Service

@@ -13,7 +13,6 @@ from manifests.errors import InputError
 from manifests.manifest import manifest_path
 from manifests.shard import sha256_file
 
-
 INSTANCE_FIELDS = ("key", "instance_id", "category", "occluded_rate", "iou_full", "iou_occ")
 
 

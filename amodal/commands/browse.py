@@ -16,7 +16,7 @@ from __future__ import annotations
 
 import argparse
 
-from amodal.commands.options import add_dataset
+from amodal.commands.options import add_dataset, add_workers
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -35,9 +35,8 @@ def register(sub: argparse._SubParsersAction) -> None:
                    help="an 'amodal grasp replay --out' report on DATASET: grasp pixel, region and "
                         "outcome (Good / Poor / Fail) of each trial")
     p.add_argument("--title", default=None, help="title of the site (default: the dataset's name)")
-    p.add_argument("--workers", type=int, default=1,
-                   help="parallel worker processes drawing the pictures (default 1); the site is "
-                        "identical for any number")
+    add_workers(p, help="parallel worker processes drawing the pictures (default 1); the site is identical "
+                        "for any number")
     p.set_defaults(func=run)
 
 

@@ -19,7 +19,8 @@ def register(sub: argparse._SubParsersAction) -> None:
     parser.add_argument("--out", required=True, help="output folder (datasets, run, reports, figures)")
     parser.add_argument("--quick", action="store_true",
                         help="tiny sizes everywhere (a smoke test of every stage, numbers meaningless)")
-    parser.add_argument("--seed", type=int, default=0, help="seed of the generated scenes (training scenes SEED, held-out SEED+1, grasp "
+    parser.add_argument("--seed", type=int, default=0,
+                        help="seed of the generated scenes (training scenes SEED, held-out SEED+1, grasp "
                              "scenes SEED+2) and of LAC-Net's initialisation and data order (default 0)")
     parser.add_argument("--real", default=None, metavar="PANEL",
                         help="also score the demo's segmenter and LAC-Net on a folder of real RGB-D frames with "

@@ -17,9 +17,9 @@ from __future__ import annotations
 import argparse
 
 from amodal.commands.options import add_dataset
-from amodal.evaluation.baselines import BASELINES, GROUND_TRUTH
+from amodal.predictors import method_help
 from amodal.runtime import package_version
-from amodal.visible_sources import SPEC_HELP
+from amodal.visible_sources import spec_help
 from lacnet.crop_box import CROP_BOXES
 
 
@@ -30,11 +30,8 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     add_dataset(p, help="the dataset to evaluate on: its manifest.json, or the folder that holds it")
     p.add_argument("--split", metavar="S", default=None,
                    help="evaluate this split of the dataset only (default: every image)")
-    p.add_argument("--method", required=True, metavar="METHOD",
-                   help=f"a LAC-Net checkpoint file, or a baseline: {', '.join(BASELINES)} "
-                        "(visible: amodal = visible mask; convex-hull: its convex hull; "
-                        f"{GROUND_TRUTH}: the ground truth, every score 100)")
-    p.add_argument("--visible", default="gt", metavar="SPEC", help=SPEC_HELP)
+    p.add_argument("--method", required=True, metavar="METHOD", help=method_help())
+    p.add_argument("--visible", default="gt", metavar="SPEC", help=spec_help())
     p.add_argument("--crop-box", choices=CROP_BOXES, default="visible",
                    help="box the checkpoint crops each instance by: the visible mask's (default, "
                         "as the paper) or the ground-truth amodal box (the public code's leak); "

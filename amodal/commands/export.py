@@ -2,11 +2,11 @@
 
 - ``amodal export coco DATASET --out DIR``: standard COCO instance JSON (visible masks as
   ``segmentation``, amodal masks alongside) and colour PNGs, for detectors and pycocotools'
-  ``COCOeval``. See ``converters.coco``.
+  ``COCOeval``. See ``converters.coco_export``.
 - ``amodal export uoais-coco DATASET --out DIR``: a UOAIS-Sim-style tree. Converting it back
   (``amodal convert uoais-sim DIR --depth-scale S``) gives bit-identical RGB and masks, and depth
   within the PNG quantisation (at most S / 2 off; exact for uint16 source depth at scale S). See
-  ``converters.uoais_coco``.
+  ``converters.uoais_export``.
 """
 from __future__ import annotations
 
@@ -55,21 +55,24 @@ def register_coco(formats: argparse._SubParsersAction) -> None:
     coco.set_defaults(func=run_coco)
 
 
+def wrote(out: str, images: dict[str, int]) -> str:
+    """``wrote OUT: N images (train 3, val 1)``: how an export's line starts (``images`` per split)."""
+    splits = ", ".join(f"{k} {v}" for k, v in images.items()) or "none"
+    return f"wrote {out}: {sum(images.values())} images ({splits})"
+
+
 def run_coco(args: argparse.Namespace) -> int:
     """Export the dataset as COCO and say what was written."""
-    from converters.coco import export
+    from converters.coco_export import export
 
     done = export(args.manifest, args.out)
-    splits = ", ".join(f"{k} {v}" for k, v in done.images.items()) or "none"
-    print(f"wrote {args.out}: {sum(done.images.values())} images ({splits}), {done.instances} instances, "
-          f"{len(done.categories)} categories")
+    print(f"{wrote(args.out, done.images)}, {done.instances} instances, {len(done.categories)} categories")
     return 0
 
 
 def run(args: argparse.Namespace) -> int:
-    from converters.uoais_coco import export
+    """Export the dataset in the UOAIS-Sim layout and say what was written."""
+    from converters.uoais_export import export
 
-    counts = export(args.manifest, args.out, depth_scale=args.depth_scale)
-    splits = ", ".join(f"{k} {v}" for k, v in counts.items()) or "none"
-    print(f"wrote {args.out}: {sum(counts.values())} images ({splits})")
+    print(wrote(args.out, export(args.manifest, args.out, depth_scale=args.depth_scale)))
     return 0

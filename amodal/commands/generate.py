@@ -8,8 +8,9 @@ from __future__ import annotations
 
 import argparse
 
-from amodal.commands.options import SHARD_HELP, job_slice, on_off, value_range
+from amodal.commands.options import SHARD_HELP, add_workers, job_slice, on_off, value_range, written
 from datagen.assets import ALL, OBJECT_SCALES, POOLS
+from datagen.render.registry import DEFAULT_RENDERER, RENDERERS, RendererEntry
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -60,8 +61,7 @@ def register(sub: argparse._SubParsersAction) -> None:
                         "train on seen and hold out unseen or mixed to test on objects no training scene has; "
                         "each object records its pool and 'amodal eval' reports seen and unseen apart")
     p.add_argument("--seed", type=int, default=0, help="random seed of the whole dataset (default 0)")
-    p.add_argument("--workers", type=int, default=1,
-                   help="parallel worker processes (default 1); the output is identical for any number")
+    add_workers(p)
     p.add_argument("--shard", type=job_slice, default=None, metavar="I/N|slurm",
                    help=SHARD_HELP)
     p.add_argument("--width", type=int, default=640, help="image width in pixels (default 640)")
@@ -80,10 +80,9 @@ def register(sub: argparse._SubParsersAction) -> None:
                    help="share of scenes (all their views) put in split val, the rest in train (default 0.1)")
     p.add_argument("--shard-scenes", type=int, default=None,
                    help="scenes per output shard (default 8); a resumed run keeps finished shards")
-    p.add_argument("--renderer", choices=("pybullet", "blender"), default="pybullet",
-                   help="pybullet = PyBullet's CPU TinyRenderer (default, fast); blender = Blender Cycles path "
-                        "tracing on the CPU, photorealistic light and materials, same geometry and masks "
-                        "(needs: pip install \".[blender]\")")
+    p.add_argument("--renderer", choices=RENDERERS.names(), default=DEFAULT_RENDERER,
+                   help=f"what draws the images (default {DEFAULT_RENDERER}): "
+                        + "; ".join(renderer_help(name, entry) for name, entry in RENDERERS.items()))
     p.add_argument("--samples", type=int, default=16,
                    help="--renderer blender: paths per pixel (default 16)")
     p.add_argument("--denoise", action="store_true",
@@ -128,20 +127,23 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.set_defaults(func=run)
 
 
+def renderer_help(name: str, entry: RendererEntry) -> str:
+    """``NAME = HELP (needs: pip install ".[EXTRA]")`` of one renderer, escaped for argparse."""
+    needs = f' (needs: pip install ".[{entry.extra}]")' if entry.extra else ""
+    return f"{name} = {entry.help}{needs}".replace("%", "%%")
+
+
 def run(args: argparse.Namespace) -> int:
     from amodal.runtime import package_version
     from datagen.pipeline import GenerateConfig
     from datagen.pipeline import run as generate
-    from manifests.errors import InputError
-    from manifests.manifest import read_manifest
 
-    if args.workers < 1:
-        raise InputError(f"--workers must be >= 1, got {args.workers}")
     config = GenerateConfig(scenes=args.scenes, views=args.views, setup=args.setup,
                             objects_per_scene=args.objects_per_scene,
                             foam_depth=(args.foam_depth[0] / 100, args.foam_depth[1] / 100),
                             foam_cover=args.foam_cover, foam_settle=args.foam_settle,
-                            classes=args.classes or [], instances=args.instances, seed=args.seed, width=args.width, height=args.height,
+                            classes=args.classes or [], instances=args.instances, seed=args.seed, width=args.width,
+                            height=args.height,
                             objects_dir=args.objects, cache_dir=args.cache, depth_noise=args.depth_noise,
                             min_visible_px=args.min_visible_px, val_fraction=args.val_fraction,
                             shard_scenes=args.shard_scenes or GenerateConfig.shard_scenes,
@@ -150,9 +152,5 @@ def run(args: argparse.Namespace) -> int:
                             room=args.room, object_textures=args.object_textures, materials=args.materials,
                             rgb_effects=args.rgb_effects, objects_scale=args.objects_scale)
     path = generate(config, args.out, workers=args.workers, slice_=args.shard, version=package_version())
-    manifest = read_manifest(path)
-    stats = manifest["stats"]
-    splits = ", ".join(f"{k} {len(v)}" for k, v in manifest["splits"].items()) or "none"
-    print(f"wrote {path}: {stats.get('num_images', 0)} images ({splits}), {stats.get('num_instances', 0)} "
-          f"instances, {stats.get('num_occluded', 0)} occluded")
+    print(written(path))
     return 0

@@ -11,15 +11,11 @@ from __future__ import annotations
 
 import argparse
 import json
-from contextlib import contextmanager
-from typing import TYPE_CHECKING, Iterator
+from typing import TYPE_CHECKING
 
 if TYPE_CHECKING:
     from amodal.evaluation import Predictor
 
-MASK_HELP = ("masks the grasp point is the centre of: visible (the given visible masks, the paper's "
-             "baseline), gt-amodal (the ground-truth full masks), convex-hull (the visible masks' "
-             "hulls), or a LAC-Net checkpoint file (fed the visible masks)")
 TARGET_HELP = ("grasp the object this text names in each image, '[colour] category' (e.g. 'blue bowl'; "
                "colour: {colours}; spaces for underscores in the category), looked up among the visible "
                "source's detections by category and the colour of their pixels; or 'each': every object "
@@ -30,20 +26,21 @@ TARGET_HELP = ("grasp the object this text names in each image, '[colour] catego
 def _common(p: argparse.ArgumentParser) -> None:
     from amodal.commands.options import add_dataset, on_off, spelled
     from amodal.grasp.points import METHODS
-    from amodal.predictors import GRASP_FLIP_AVERAGE
-    from amodal.visible_sources import SPEC_HELP
+    from amodal.predictors import GRASP_FLIP_AVERAGE, method_help
+    from amodal.visible_sources import spec_help
     add_dataset(p)
     p.add_argument("--split", metavar="S", default=None, help="use this split only (default: every image)")
-    p.add_argument("--masks", required=True, metavar="visible|gt-amodal|CHECKPOINT", help=MASK_HELP)
+    p.add_argument("--masks", required=True, metavar="METHOD",
+                   help=f"masks the grasp point is the centre of, fed the visible masks: {method_help()}")
     p.add_argument("--point", choices=METHODS, default="centroid",
                    help="grasp pixel: the mask's centroid (the paper, default) or its innermost pixel "
                         "(farthest from its edge; stays on curved objects such as bananas)")
-    p.add_argument("--visible", default="gt", metavar="SPEC", help=SPEC_HELP)
+    p.add_argument("--visible", default="gt", metavar="SPEC", help=spec_help())
     p.add_argument("--device", default="cpu", help="torch device a checkpoint runs on (default cpu)")
     p.add_argument("--flip-average", type=on_off, metavar="{on,off}", default=GRASP_FLIP_AVERAGE,
                    help="a checkpoint's masks averaged with those of each crop's mirror image (default "
-                        f"{spelled(GRASP_FLIP_AVERAGE)} whatever the checkpoint says: on the demo's raw-frame chain the "
-                        "average cost Good grasps); recorded in the report")
+                        f"{spelled(GRASP_FLIP_AVERAGE)} whatever the checkpoint says: on the demo's raw-frame chain "
+                        "the average cost Good grasps); recorded in the report")
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -110,23 +107,12 @@ def _print(report: dict, text: str, out: str | None) -> None:
     print(json.dumps({"masks": report["settings"]["masks"], "table": report["table"]}))
 
 
-@contextmanager
-def _visible(args: argparse.Namespace) -> Iterator:
-    """The visible source of ``--visible``, closed afterwards when it is a file."""
-    from amodal.visible_sources import resolve_visible
-    source = resolve_visible(args.visible, device=args.device)
-    try:
-        yield source
-    finally:
-        if hasattr(source, "close"):
-            source.close()
-
-
 def run_points(args: argparse.Namespace) -> int:
     """Compute and print the grasp points' region table."""
     from amodal.grasp.point_survey import render_markdown, survey
+    from amodal.visible_sources import opened_visible
     predictor = _masks(args)
-    with _visible(args) as source:
+    with opened_visible(args.visible, device=args.device) as source:
         report = survey(args.manifest, predictor, split=args.split, method=args.point, name=args.masks,
                         visible=source, visible_name=args.visible)
     _print(report, render_markdown(report), args.out)
@@ -137,6 +123,7 @@ def run_replay(args: argparse.Namespace) -> int:
     """Replay the trials and print the Good / Poor / Fail table."""
     from amodal.grasp.runner import ReplayConfig, render_markdown, replay
     from amodal.grasp.video import Recorder
+    from amodal.visible_sources import opened_visible
     from manifests.errors import InputError
     if args.trials is not None and args.trials < 1:
         raise InputError(f"--trials {args.trials}: need >= 1")
@@ -146,7 +133,7 @@ def run_replay(args: argparse.Namespace) -> int:
                           foam_physics=args.foam_physics)
     predictor = _masks(args)
     recorder = Recorder(args.gui_video, config.grasp.time_step) if args.gui_video else None
-    with _visible(args) as source:
+    with opened_visible(args.visible, device=args.device) as source:
         report = replay(args.manifest, predictor, config, split=args.split, name=args.masks, recorder=recorder,
                         visible=source, visible_name=args.visible)
     if recorder is not None:

@@ -5,7 +5,7 @@ import argparse
 import json
 
 from amodal.commands.options import add_dataset
-from manifests.manifest import bucket_names, manifest_path, read_manifest
+from manifests.manifest import manifest_path, summary
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -37,24 +37,8 @@ def register(sub: argparse._SubParsersAction) -> None:
     mrg.set_defaults(func=run_merge)
 
 
-def summary(path: str) -> dict:
-    """Counts, splits, image sizes and occlusion histogram of a dataset."""
-    m = read_manifest(path)
-    stats = m["stats"]
-    return {
-        "name": m["name"], "manifest": str(manifest_path(path)),
-        "producer": m["producer"].get("tool", "?"),
-        "images": stats.get("num_images", 0), "instances": stats.get("num_instances", 0),
-        "occluded_instances": stats.get("num_occluded", 0), "shards": len(m["shards"]),
-        "bytes": sum(s["bytes"] for s in m["shards"]),
-        "splits": {k: len(v) for k, v in m["splits"].items()},
-        "image_sizes": stats.get("image_sizes", {}), "categories": stats.get("categories", {}),
-        "occlusion_histogram": {b: stats.get("occlusion_histogram", {}).get(b, 0) for b in bucket_names()},
-        "skipped": len(m.get("skipped", [])), "counters": stats.get("counters", {}),
-    }
-
-
 def run_info(args: argparse.Namespace) -> int:
+    """Print the dataset's summary (``manifests.manifest.summary``), as text or JSON."""
     s = summary(args.manifest)
     if args.json:
         print(json.dumps(s, indent=1))

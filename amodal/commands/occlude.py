@@ -4,8 +4,8 @@ from __future__ import annotations
 
 import argparse
 
-from amodal.commands.convert import SHARD_SIZE
-from amodal.commands.options import add_dataset, value_range
+from amodal.commands.options import add_dataset, add_workers, value_range
+from converters import SHARD_SIZE
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -29,8 +29,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     parser.add_argument("--gap", type=float, default=0.02, metavar="M",
                         help="metres the copy's farthest point lies in front of the nearest point it covers "
                              "(default 0.02)")
-    parser.add_argument("--workers", type=int, default=1,
-                        help="parallel worker processes (default 1); the output is identical for any N")
+    add_workers(parser)
     parser.add_argument("--shard-size", type=int, default=SHARD_SIZE,
                         help=f"source frames per output shard (default {SHARD_SIZE})")
     parser.set_defaults(func=run)
@@ -43,11 +42,8 @@ def run(args: argparse.Namespace) -> int:
     from amodal.runtime import package_version
     from converters.occlusion_paste import OccludeConfig, make_job, wanted_versions
     from manifests import jobs
-    from manifests.errors import InputError
     from manifests.manifest import read_manifest
 
-    if args.workers < 1:
-        raise InputError(f"--workers must be >= 1, got {args.workers}")
     config = OccludeConfig(str(Path(args.manifest).resolve()), cover=args.cover, per_object=args.per_object,
                            seed=args.seed, gap=args.gap)
     job = make_job(args.out, config, producer={"tool": "amodal occlude", "version": package_version()},

@@ -4,7 +4,7 @@ from __future__ import annotations
 import argparse
 import logging
 import os
-from typing import Callable, Mapping
+from collections.abc import Callable, Mapping
 
 from lacnet.image_augment import BLOB_AXES, EDGE_BAND, EDGE_STEP, KINECT_LIKE, WARP_CELL
 from manifests.errors import InputError
@@ -66,6 +66,35 @@ def value_range(kind: type) -> Callable[[str], tuple]:
             raise argparse.ArgumentTypeError(f"{text}: LO must not exceed HI (give the low end first)")
         return lo, hi
     return parse
+
+
+def positive_int(text: str) -> int:
+    """An argparse type for a count that must be at least 1 (``--workers``)."""
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a whole number, got {text!r}") from None
+    if value < 1:
+        raise argparse.ArgumentTypeError(f"must be >= 1, got {value}")
+    return value
+
+
+def add_workers(parser: argparse.ArgumentParser, *, help: str = "parallel worker processes (default 1); "
+                "the output is identical for any N") -> None:
+    """The one ``--workers N`` option of the parallel jobs (generate, convert, occlude, browse)."""
+    parser.add_argument("--workers", type=positive_int, default=1, metavar="N", help=help)
+
+
+def written(path: str, *, images: str = "images") -> str:
+    """The line a dataset-writing command ends with: ``wrote PATH: N images (train 3, val 1), M
+    instances, K occluded``, from the manifest's stats (``images`` names what an image is)."""
+    from manifests.manifest import read_manifest
+
+    manifest = read_manifest(path)
+    stats = manifest["stats"]
+    splits = ", ".join(f"{k} {len(v)}" for k, v in manifest["splits"].items()) or "none"
+    return (f"wrote {path}: {stats.get('num_images', 0)} {images} ({splits}), {stats.get('num_instances', 0)} "
+            f"instances, {stats.get('num_occluded', 0)} occluded")
 
 
 def on_off(text: str) -> bool:

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import argparse
 
-from amodal.visible_sources import SPEC_HELP
+from amodal.visible_sources import spec_help
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -21,7 +21,7 @@ def register(sub: argparse._SubParsersAction) -> None:
                         help="depth image, single channel (16-bit PNG), 0 = invalid")
     parser.add_argument("--visible", required=True, metavar="MASK|SPEC",
                         help="a visible-mask image of the object, same size (channel 0 > 0 is inside), or "
-                             "where to find it: " + SPEC_HELP.replace("gt (ground truth, default), ", "")
+                             "where to find it: " + spec_help(ground_truth=False)
                              + " (a file written for this frame by 'amodal segment predict --rgb')")
     parser.add_argument("--target", default=None, metavar="TEXT",
                         help="which detection to complete: '[colour] category' such as 'blue bowl' (a basic "
@@ -35,29 +35,9 @@ def register(sub: argparse._SubParsersAction) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    """Find the visible mask, complete it, write the PNGs and say what was completed."""
-    from pathlib import Path
-
-    from amodal.evaluation.detections import VISIBLE_GT
-    from amodal.visible_sources import resolve_visible
-    from lacnet.predict import complete_frame
-    from manifests.errors import InputError
-    from manifests.frame import read_frame, read_visible_mask
-    frame = read_frame(args.rgb, args.depth, args.depth_scale)
-    if Path(args.visible).is_file() and Path(args.visible).suffix.lower() != ".npz":
-        if args.target is not None:
-            raise InputError(f"--target {args.target!r}: a mask file names the object already; give "
-                             f"--visible segmenter:CKPT to choose among detections")
-        visible, what = read_visible_mask(args.visible, frame, args.rgb), f"the mask {args.visible}"
-    else:
-        if args.visible == VISIBLE_GT:
-            raise InputError("--visible gt: a raw frame has no ground truth; give a mask file or segmenter:CKPT")
-        from amodal.grasp.targets import choose
-        source = resolve_visible(args.visible, device=args.device)
-        detections = source(frame)
-        k, (colour, category) = choose(detections, frame, args.target, getattr(source, "classes", None))
-        visible = detections.masks[k]
-        what = f"the {colour or ''} {category} found by {args.visible} (score {detections.scores[k]:.2f})"
-    mask_path, overlay_path = complete_frame(args.checkpoint, frame, visible, args.out, device=args.device)
-    print(f"completed {what.replace('  ', ' ')}: wrote {mask_path} and {overlay_path}")
+    """Complete the object (``amodal.frame_prediction.predict_frame``) and say what was completed."""
+    from amodal.frame_prediction import predict_frame
+    done = predict_frame(args.checkpoint, args.rgb, args.depth, args.visible, args.out, target=args.target,
+                         depth_scale=args.depth_scale, device=args.device)
+    print(f"completed {done.what}: wrote {done.mask} and {done.overlay}")
     return 0

@@ -125,10 +125,11 @@ def register(sub: argparse._SubParsersAction) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
+    from amodal.evaluation.validation import instance_validation
     from lacnet.train import TrainConfig, train
     fields = {f.name for f in dataclasses.fields(TrainConfig)}
     values = {k: v for k, v in vars(args).items() if k in fields}
     config = TrainConfig.from_preset(values.pop("preset"), **values)
-    path = train(config, resume=args.resume, stop_after=args.stop_after)
+    path = train(config, resume=args.resume, stop_after=args.stop_after, validate=instance_validation(config))
     print(f"wrote {path}")
     return 0

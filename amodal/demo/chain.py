@@ -19,8 +19,9 @@ from typing import TYPE_CHECKING
 
 from amodal.demo.plan import ChainPlan
 from amodal.demo.replays import GraspJob, replay_jobs
-from amodal.runtime import in_stage_process
+from amodal.evaluation.baselines import VISIBLE, honest_baselines
 from amodal.evaluation.reuse import cached, made_from
+from amodal.runtime import in_stage_process
 from manifests import atomic
 from manifests.shard import sha256_file
 
@@ -36,8 +37,8 @@ TRUTH = "truth"            # ground-truth visible masks -> ground-truth amodal c
 def train_segmenter(out: Path, manifest: Path, plan: ChainPlan, *, seed: int) -> Path:
     """Train the ``cpu-small`` segmenter on ``manifest`` in a process of its own (resumes a killed
     run); returns its checkpoint."""
-    from lacnet.train import logged_steps
     from amodal.segment.train import TrainConfig, train
+    from lacnet.training import logged_steps
     checkpoint = out / "checkpoint.pt"
     config = TrainConfig.from_preset("cpu-small", manifest=str(manifest), out=str(out), steps=plan.segment_steps,
                                      batch_size=plan.segment_batch, seed=seed, split=None)
@@ -66,18 +67,18 @@ def detected_jobs(config: ReplayConfig, *, lacnet: Path, segmenter: Path, found:
     ``found``."""
     named = f"segmenter:{segmenter}"
     return {CHAIN: GraspJob(str(lacnet), config, str(found), named),
-            DETECTED_VISIBLE: GraspJob("visible", config, str(found), named)}
+            DETECTED_VISIBLE: GraspJob(VISIBLE, config, str(found), named)}
 
 
 def run_chain(out: Path, *, heldout: Path, lacnet: Path, segmenter: Path, plan: ChainPlan) -> dict:
     """Evaluation with detected visible masks and text-target grasps; ``{"detected": {method:
     report}, "targets": {source: replay report}}``."""
-    from amodal.predictors import resolve
     from amodal.evaluation import GROUND_TRUTH, DetectionsFile, evaluate
     from amodal.grasp import ReplayConfig
+    from amodal.predictors import resolve
     found = detections_file(segmenter, heldout)
     named = f"segmenter:{segmenter}"
-    methods = {"visible": "visible", "convex-hull": "convex-hull", "lacnet": str(lacnet)}
+    methods = {**{name: name for name in honest_baselines()}, "lacnet": str(lacnet)}
     inputs = made_from(heldout, found)
     detected = {name: cached(out / f"eval/detected-{name}.json", resolve(method), inputs,
                              lambda p, m=method: evaluate(heldout, p, visible=DetectionsFile(found), name=m,

@@ -18,9 +18,10 @@ import logging
 import os
 import threading
 import time
+from collections.abc import Callable
 from dataclasses import asdict
 from pathlib import Path
-from typing import Any, Callable
+from typing import Any
 
 from manifests import atomic
 from manifests.errors import InputError
@@ -172,7 +173,7 @@ def host_settings() -> dict:
     (``ONEDNN_MAX_CPU_ISA``), the mixed precision LAC-Net's training uses there, torch's version."""
     import torch
 
-    from lacnet.train import amp_settings
+    from lacnet.training import amp_settings
     dtype = amp_settings(torch.device("cpu"), True)[0]
     return {"cpu_isa": torch.backends.cpu.get_cpu_capability(),
             "onednn_max_cpu_isa": os.environ.get("ONEDNN_MAX_CPU_ISA") or "-",

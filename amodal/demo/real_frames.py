@@ -14,8 +14,8 @@ Report (a JSON-ready dict, scores in percent, ``null`` where there was nothing t
 
 - ``settings``: ``panel`` (path) and ``panel_sha256`` (:func:`panel_digest`), ``frames``,
   ``objects`` (labelled), ``labels`` (how the labels were made, as the panel's README.md says),
-  ``segmenter`` and ``lacnet`` (checkpoint paths and sha256), ``iou_threshold``, ``occlusion`` (the paste settings) and ``occluded`` (its images and
-  instances);
+  ``segmenter`` and ``lacnet`` (checkpoint paths and sha256), ``iou_threshold``, ``occlusion`` (the paste
+  settings) and ``occluded`` (its images and instances);
 - ``segmenter``: ``frames``, one row per frame (``key``, ``labels``, ``detections``, ``hits``,
   ``recall``, ``precision``: Hungarian on visible IoU, a hit at IoU >= 0.5, and ``f75``, the
   project's F@.75 of ``amodal.evaluation.metrics.match_prf``), and ``panel``: the counts summed,
@@ -27,12 +27,12 @@ Report (a JSON-ready dict, scores in percent, ``null`` where there was nothing t
 from __future__ import annotations
 
 import re
-from dataclasses import asdict
 from pathlib import Path
 
 import numpy as np
 
 import manifests
+from amodal.evaluation.baselines import honest_baselines
 from amodal.evaluation.detections import VisibleSource
 from amodal.evaluation.metrics import match_prf
 from amodal.evaluation.predictor import Predictor
@@ -44,7 +44,7 @@ LACNET_CHECKPOINT = "run/checkpoint.pt"
 SEGMENTER_CHECKPOINT = "segment/checkpoint.pt"
 OCCLUSION = {"cover": (0.2, 0.5), "per_object": 2, "seed": 0}  # the occluded versions the report scores
 COUNTS = ("labels", "detections", "hits")
-METHODS = ("visible", "convex-hull", "lacnet")  # in the order the tables show them
+METHODS = (*honest_baselines(), "lacnet")  # in the order the tables show them
 LABELS_HEADING = "How the labels were made"
 REPORT = "eval/real-frames.json"  # where a demo folder keeps its report
 
@@ -97,14 +97,9 @@ def prepare(panel: Path, work: Path) -> tuple[Path, Path]:
     """The panel converted into ``work/panel`` and its occluded versions into ``work/occluded``
     (each reused when already there); their manifests."""
     from amodal.runtime import package_version
-    from converters import make_job, occlusion_paste, rgbd_folder
+    from converters import convert, occlusion_paste
     from manifests import jobs
-    config = rgbd_folder.RgbdFolderConfig(str(Path(panel).resolve()))
-    producer = {"tool": "amodal convert rgbd-folder", "version": package_version(), "seed": None,
-                "config": asdict(config)}
-    converted = jobs.run(make_job(work / "panel", name="rgbd-folder", producer=producer,
-                                  tasks=rgbd_folder.build_tasks(config), convert=rgbd_folder.convert_image,
-                                  config=config, shard_size=32), show_progress=False)
+    converted = convert("rgbd-folder", panel, work / "panel", version=package_version(), show_progress=False)
     occlude = occlusion_paste.OccludeConfig(str(converted), **OCCLUSION)
     occluded = jobs.run(occlusion_paste.make_job(work / "occluded", occlude, producer={
         "tool": "amodal occlude", "version": package_version()}), show_progress=False)
@@ -164,7 +159,7 @@ def panel_report(demo: str | Path, panel: str | Path, work: str | Path, *, devic
     converted, occluded = prepare(panel, work)
     with manifests.opened(converted) as frames, manifests.opened(occluded) as versions:
         segmenter = segmenter_scores(load_segmenter(segmenter_path, device=device), frames)
-        amodal = amodal_scores(versions, {"visible": BASELINES["visible"], "convex-hull": BASELINES["convex-hull"],
+        amodal = amodal_scores(versions, {**{name: BASELINES[name] for name in honest_baselines()},
                                           "lacnet": resolve(str(lacnet_path), device=device)})
         stats = versions.manifest["stats"]
         settings = {"panel": str(panel), "panel_sha256": panel_digest(panel), "frames": len(frames),

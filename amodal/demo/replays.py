@@ -7,9 +7,9 @@ from pathlib import Path
 from typing import TYPE_CHECKING
 
 from amodal.demo.stages import stage_workers
-from amodal.runtime import same_set_up
 from amodal.evaluation.detections import VISIBLE_GT
 from amodal.evaluation.reuse import current, made_from
+from amodal.runtime import same_set_up
 from manifests import atomic
 
 if TYPE_CHECKING:
@@ -26,7 +26,7 @@ class GraspJob:
 
     masks: str
     config: ReplayConfig | None = None
-    visible: str = "gt"
+    visible: str = VISIBLE_GT
     visible_name: str | None = None
 
     def predictor(self) -> Predictor:
@@ -41,10 +41,11 @@ class GraspJob:
 
 def run_grasp_job(manifest: str, job: GraspJob) -> dict:
     """The grasp replay report of ``job`` on ``manifest``'s scenes."""
-    from amodal.visible_sources import resolve_visible
     from amodal.grasp import replay
-    return replay(manifest, job.predictor(), job.config, name=job.masks, visible=resolve_visible(job.visible),
-                  visible_name=job.visible_name)
+    from amodal.visible_sources import opened_visible
+    with opened_visible(job.visible) as visible:
+        return replay(manifest, job.predictor(), job.config, name=job.masks, visible=visible,
+                      visible_name=job.visible_name)
 
 
 def replay_jobs(out: Path, manifest: Path, jobs: dict[str, GraspJob]) -> dict[str, dict]:

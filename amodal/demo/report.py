@@ -11,8 +11,10 @@ from pathlib import Path
 import numpy as np
 
 from amodal.demo.report_tables import EVAL_NAMES, GRASP_NAMES, pct, plan_table, run_table
+from amodal.evaluation.baselines import GROUND_TRUTH
 from amodal.evaluation.compare import bootstrap_difference, paired, scenes_of, unit_sign_test
 from manifests import atomic
+
 
 def eval_table(evals: dict[str, dict]) -> str:
     """One row per method: both protocols' headline numbers (percent)."""
@@ -84,7 +86,7 @@ def claims(evals: dict[str, dict], grasps: dict[str, dict], heldout_scenes: dict
                    f"**{_verdict(ahead, interval is None or interval[0] > 0, 'the interval reaches 0')}** "
                    f"({pct(a)} vs {pct(b)}{detail})")
     good = {k: r["table"]["total"]["Good"] for k, r in grasps.items()}
-    for base in (name for name in grasps if name not in ("lacnet", "gt-amodal")):
+    for base in (name for name in grasps if name not in ("lacnet", GROUND_TRUTH)):
         pairs = paired(grasps["lacnet"]["trials"], grasps[base]["trials"], "outcome")
         wins, losses, p, objects = unit_sign_test(pairs.a == "Good", pairs.b == "Good",
                                                   pairs.units(grasp_scenes, per_object=True))
@@ -93,7 +95,7 @@ def claims(evals: dict[str, dict], grasps: dict[str, dict], heldout_scenes: dict
         out.append(f"- LAC-Net grasp points get more Good grasps than {named} points: **{verdict}** "
                    f"({good['lacnet']} vs {good[base]} Good of {len(pairs)} trials; per object of a scene, its "
                    f"views averaged, LAC-Net ahead on {wins} of {objects} objects, {named} on {losses}, sign test "
-                   f"p = {p:.3g}; ground-truth amodal points {good['gt-amodal']})")
+                   f"p = {p:.3g}; ground-truth amodal points {good[GROUND_TRUTH]})")
     return out
 
 
@@ -199,7 +201,8 @@ def write_report(out: Path, *, plan, quick: bool, seed: int, minutes: dict[str, 
                "classes no training scene has: python -m benchmarks.unseen_classes):", "", pools]
                if pools else []),
              "## Grasp replay (single-object foam scenes)", "", grasp_table(grasps),
-             "## The paper's claims at this scale", "", *claims(evals, grasps, heldout_scenes, scenes_of(out / "data/grasp")), "",
+             "## The paper's claims at this scale", "",
+             *claims(evals, grasps, heldout_scenes, scenes_of(out / "data/grasp")), "",
              *(chain_section(evals, chain, heldout_scenes) if chain is not None else []),
              *(real_section(real) if real is not None else []),
              "## Figures", "", "![samples](figures/samples.png)", "", "![loss](figures/loss.png)", "",

@@ -94,4 +94,5 @@ def chain_section(gt_evals: dict[str, dict], chain: dict, scenes: dict[str, str]
             "Amodal scores fed ground-truth vs detected visible masks (missed instances score 0):", "",
             table_iii(gt_evals, detected),
             "Text-target grasps (`--target each`: every uniquely nameable object of each held-out scene):", "",
-            target_table(targets), target_choices(targets[CHAIN]), *chain_claims(gt_evals, detected, targets, scenes), ""]
+            target_table(targets), target_choices(targets[CHAIN]),
+            *chain_claims(gt_evals, detected, targets, scenes), ""]

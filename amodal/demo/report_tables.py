@@ -4,10 +4,12 @@ from __future__ import annotations
 
 from dataclasses import fields
 
-GRASP_NAMES = {"visible": "visible-mask centre", "convex-hull": "convex-hull centre",
+from amodal.evaluation.baselines import CONVEX_HULL, GROUND_TRUTH, VISIBLE
+
+GRASP_NAMES = {VISIBLE: "visible-mask centre", CONVEX_HULL: "convex-hull centre",
                "lacnet": "LAC-Net amodal centre",
-               "gt-amodal": "ground-truth amodal centre"}
-EVAL_NAMES = {"visible": "visible (baseline)", "convex-hull": "convex hull (baseline)",
+               GROUND_TRUTH: "ground-truth amodal centre"}
+EVAL_NAMES = {VISIBLE: "visible (baseline)", CONVEX_HULL: "convex hull (baseline)",
               "lacnet": "LAC-Net (cpu-small)"}
 
 

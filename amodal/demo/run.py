@@ -6,20 +6,21 @@ from pathlib import Path
 from amodal.demo.chain import run_chain, train_segmenter
 from amodal.demo.job import StageClock, claim, job_record
 from amodal.demo.plan import FULL, FULL_CHAIN, FULL_ESTIMATE, QUICK, QUICK_CHAIN, QUICK_ESTIMATE
+from amodal.demo.real_frames import check_panel, demo_panel_report
 from amodal.demo.replays import GraspJob, replay_jobs
 from amodal.demo.report import write_report
 from amodal.demo.stages import evaluate_lacnet, generate, scene_data, train
-from amodal.demo.real_frames import check_panel, demo_panel_report
-from amodal.runtime import package_version
+from amodal.evaluation.baselines import honest_baselines
 from amodal.evaluation.reuse import cached, made_from
+from amodal.runtime import package_version
 
 
 def run_demo(out: str | Path, *, quick: bool = False, seed: int = 0, real: str | Path | None = None) -> Path:
     """Run every stage into ``out``, scoring the models on the real frames of the folder ``real``
     too when given (``amodal.demo.real_frames``); returns the path of ``report.md``."""
-    from amodal.predictors import resolve
     from amodal.browse import SiteConfig, build_site
     from amodal.evaluation import GROUND_TRUTH, evaluate
+    from amodal.predictors import resolve
     out = Path(out)
     if real is not None:
         check_panel(Path(real))  # before the long stages, not after them
@@ -35,16 +36,15 @@ def run_demo(out: str | Path, *, quick: bool = False, seed: int = 0, real: str |
     clock.stage("[2/6] training LAC-Net (cpu-small, %d steps at %dx%d)", plan.steps, plan.size, plan.size)
     checkpoint = train(out / "run", train_m, heldout_m, plan, estimate, seed=seed)
     clock.stage("[3/6] evaluating on the held-out scenes")
-    methods = {"visible": "visible", "convex-hull": "convex-hull"}
+    baselines = honest_baselines()
     inputs = made_from(heldout_m)
-    evals = {name: cached(out / f"eval/{name}.json", resolve(method), inputs,
-                          lambda p, m=method: evaluate(heldout_m, p, name=m))
-             for name, method in methods.items()}
+    evals = {name: cached(out / f"eval/{name}.json", resolve(name), inputs,
+                          lambda p, m=name: evaluate(heldout_m, p, name=m))
+             for name in baselines}
     evals["lacnet"] = cached(out / "eval/lacnet.json", resolve(str(checkpoint)), inputs,
                              lambda p: evaluate_lacnet(heldout_m, p, checkpoint, out / "eval/lacnet-predictions"))
     clock.stage("[4/6] replaying grasps on single-object foam scenes")
-    sources = {"visible": "visible", "convex-hull": "convex-hull", "lacnet": str(checkpoint),
-               GROUND_TRUTH: GROUND_TRUTH}
+    sources = {**{name: name for name in baselines}, "lacnet": str(checkpoint), GROUND_TRUTH: GROUND_TRUTH}
     grasps = replay_jobs(out / "grasp", grasp_m, {name: GraspJob(masks) for name, masks in sources.items()})
     clock.stage("[5/6] raw frames: training the segmenter, detected visible masks, text-target grasps")
     segmenter = train_segmenter(out / "segment", train_m, chain_plan, seed=seed)

@@ -53,8 +53,10 @@ def train(out: Path, manifest: Path, heldout: Path, plan: DemoPlan, estimate: Ti
     """Train LAC-Net with the ``cpu-small`` preset (resized by the plan) from initialisation and
     data order ``seed``, logging the whole demo's time left from ``estimate``; returns the
     checkpoint."""
-    from lacnet.train import TrainConfig, logged_steps
+    from amodal.evaluation.validation import instance_validation
+    from lacnet.train import TrainConfig
     from lacnet.train import train as run_training
+    from lacnet.training import logged_steps
     checkpoint = out / "checkpoint.pt"
     config = TrainConfig.from_preset("cpu-small", manifest=str(manifest), out=str(out), steps=plan.steps,
                                      size=plan.size, batch_size=plan.batch_size,
@@ -66,7 +68,8 @@ def train(out: Path, manifest: Path, heldout: Path, plan: DemoPlan, estimate: Ti
         watch = watch_training(out / "metrics.jsonl", steps=plan.steps, batch_size=plan.batch_size,
                                rest=estimate.later)
         try:
-            in_stage_process(functools.partial(run_training, resume=checkpoint.exists()), config)
+            in_stage_process(functools.partial(run_training, resume=checkpoint.exists(),
+                                               validate=instance_validation(config)), config)
         finally:
             watch.set()
     return checkpoint

@@ -11,10 +11,11 @@ A predictor is any ``(sample, visible_masks (N, H, W) bool) -> amodal_masks (N, 
 (:mod:`amodal.evaluation.detections`): the ground truth, a detections file or a segmenter.
 """
 from amodal.evaluation.baselines import BASELINES, GROUND_TRUTH
+from amodal.evaluation.detections import VISIBLE_GT, Detections, DetectionsFile, write_detections
 from amodal.evaluation.predictor import Predictor
 from amodal.evaluation.report import render_markdown
 from amodal.evaluation.runner import evaluate
-from amodal.evaluation.detections import VISIBLE_GT, Detections, DetectionsFile, write_detections
+from amodal.evaluation.validation import instance_validation
 
 __all__ = ["BASELINES", "GROUND_TRUTH", "Detections", "DetectionsFile", "Predictor", "VISIBLE_GT", "evaluate",
-           "render_markdown", "write_detections"]
+           "instance_validation", "render_markdown", "write_detections"]

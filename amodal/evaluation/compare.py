@@ -13,9 +13,9 @@ same on every run.
 from __future__ import annotations
 
 import math
+from collections.abc import Hashable, Mapping
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Hashable, Mapping
 
 import numpy as np
 from scipy import stats

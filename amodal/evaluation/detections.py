@@ -24,9 +24,9 @@ evaluated split must be in it.
 """
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Callable
 from zipfile import BadZipFile
 
 import numpy as np

@@ -9,8 +9,8 @@ whole image, on a small fraction of its pixels. :class:`Stack` caches what the m
 from __future__ import annotations
 
 import copy
+from collections.abc import Iterator
 from dataclasses import dataclass
-from typing import Iterator
 
 import cv2
 import numpy as np

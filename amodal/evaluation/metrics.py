@@ -19,13 +19,22 @@ whole image has no boundary pixel) is 0 here, where the published code would pro
 """
 from __future__ import annotations
 
-from typing import Sequence
+from collections.abc import Sequence
 
 import numpy as np
 from scipy.optimize import linear_sum_assignment
 
-from amodal.evaluation.mask_stack import (Stack, areas, as_stack, boundary_matches, overlap_matrix,
-                               pair_overlaps, stack_of, union_extents, windows)
+from amodal.evaluation.mask_stack import (
+    Stack,
+    areas,
+    as_stack,
+    boundary_matches,
+    overlap_matrix,
+    pair_overlaps,
+    stack_of,
+    union_extents,
+    windows,
+)
 from manifests.errors import InputError
 
 F_THRESHOLD = 0.75         # F@.75 counts pairs with F strictly above this

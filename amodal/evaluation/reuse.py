@@ -4,8 +4,8 @@ fed as visible masks, as the reports' ``settings`` record them."""
 from __future__ import annotations
 
 import json
+from collections.abc import Callable
 from pathlib import Path
-from typing import Callable
 
 from amodal.evaluation.predictor import Predictor, made_by
 from manifests import atomic

@@ -31,19 +31,26 @@ from __future__ import annotations
 
 import logging
 import math
+from collections.abc import Iterator
 from pathlib import Path
-from typing import Iterator
 
 import numpy as np
 
 import manifests
 from amodal.evaluation import mask_stack, metrics
-from converters.rgbd_folder import AMODAL_UNKNOWN
+from amodal.evaluation.detections import (
+    VISIBLE_GT,
+    DetectionsFile,
+    VisibleSource,
+    aligned,
+    detected_sample,
+    ground_truth,
+    match,
+)
 from amodal.evaluation.predictor import Predictor, predict_masks, predictor_name, predictor_record
-from amodal.evaluation.detections import (VISIBLE_GT, DetectionsFile, VisibleSource, aligned, detected_sample,
-                                   ground_truth, match)
-from manifests.manifest import bucket_index, bucket_names
+from converters.rgbd_folder import AMODAL_UNKNOWN
 from manifests.errors import InputError
+from manifests.manifest import bucket_index, bucket_names
 from manifests.progress import progress
 from manifests.shard import sha256_file
 
@@ -183,7 +190,8 @@ def invisible_gt(per_image: list[dict]) -> str:
     """Which ground-truth hidden parts the invisible scores used: the source's own annotated
     occlusion masks (OSD-amodal), amodal minus visible, or a mix of both over the images."""
     own = {s["source_occlusion"] for s in per_image}
-    return {frozenset({True}): OWN_OCCLUSION, frozenset({False}): DERIVED_OCCLUSION}.get(frozenset(own), "mixed" if own else DERIVED_OCCLUSION)
+    return {frozenset({True}): OWN_OCCLUSION, frozenset({False}): DERIVED_OCCLUSION}.get(
+        frozenset(own), "mixed" if own else DERIVED_OCCLUSION)
 
 
 def open_source(visible: str | Path | VisibleSource) -> tuple[VisibleSource, str, DetectionsFile | None]:

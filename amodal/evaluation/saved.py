@@ -8,16 +8,16 @@ visible pixel outside the amodal mask (``rules.max_visible_outside_amodal = 1``)
 """
 from __future__ import annotations
 
+from collections.abc import Iterator
 from contextlib import contextmanager
 from pathlib import Path
-from typing import Iterator
 
 import numpy as np
 
 import manifests
+from amodal.evaluation.detections import VISIBLE_GT, VisibleSource
 from amodal.evaluation.predictor import Predictor, predict_masks, predictor_name, predictor_record
 from amodal.evaluation.runner import evaluate
-from amodal.evaluation.detections import VISIBLE_GT, VisibleSource
 from manifests.errors import InputError
 
 PRODUCER_TOOL = "amodal eval --save-predictions"

@@ -1,6 +1,6 @@
 """Grasping from amodal masks: grasp points and Region A/B (``points``, ``regions``, numpy only),
 the replay of top grasps with a Kinova Gen2 arm in PyBullet on rebuilt generated scenes
-(``kinova``, ``trial``, ``trials``, ``runner``), text targets such as "blue bowl" (``targets``),
+(``kinova``, ``arm_trial``, ``trial_selection``, ``runner``), text targets such as "blue bowl" (``targets``),
 and grasp points on any manifest (``point_survey``). Outcomes follow docs/METRICS.md (grasp
 outcome).
 
@@ -17,6 +17,7 @@ visible source (:mod:`amodal.evaluation.detections`; the ground truth's by defau
 """
 from manifests.lazy import lazy_exports
 
-EXPORTS = {"replay": "amodal.grasp.runner", "ReplayConfig": "amodal.grasp.runner", "survey": "amodal.grasp.point_survey"}
+EXPORTS = {"replay": "amodal.grasp.runner", "ReplayConfig": "amodal.grasp.runner",
+           "survey": "amodal.grasp.point_survey"}
 __all__ = list(EXPORTS)
 __getattr__ = lazy_exports(__name__, EXPORTS)

@@ -20,13 +20,13 @@ of the grasp point or of the target's footprint. It has two parts.
   it when it is lifted (``uplift`` times that foam's weight, the breakout factor of a shallow
   anchor in sand). The guarded descent feels the bulk's push as it feels contact force.
 
-Contact settings, chosen for cost (``benchmarks/grasp.py``): a contact breaking threshold of
-0.5 mm instead of PyBullet's 20 mm (with 20 mm each 5-6 mm sphere keeps contact pairs with all
-spheres within 2 cm: 12x the step time for 1600 spheres); sphere collision radii 0.3 mm under
+Contact settings, chosen for cost (``benchmarks/grasp.py``; what they save: docs/EXPERIMENTS.md,
+"Defaults set in code"): a contact breaking threshold of 0.5 mm instead of PyBullet's 20 mm (with
+20 mm each 5-6 mm sphere keeps contact pairs with all spheres within 2 cm); sphere collision radii 0.3 mm under
 the stored ones, so resting neighbours (stored up to touching) make no contact pairs; the AND
 collision filter (PyBullet's default OR would let the pedestals touch the hand and the target);
 contacts of a sphere as soft as an EPS bead (2 N at 1 mm squeeze); 10 solver iterations instead of
-PyBullet's 50 for the whole trial (a third less time per step). Sleeping does not pay: Bullet
+PyBullet's 50 for the whole trial (less time per step). Sleeping does not pay: Bullet
 wakes an island of spheres whose bounding boxes overlap, which is the whole layer; the spheres
 are made lazily instead, so a trial simulates tens to a few hundred at a time.
 """
@@ -38,12 +38,12 @@ import numpy as np
 import pybullet as pb
 from scipy import ndimage
 
+from amodal.grasp.kinova import FINGER, PALM, KinovaArm
 from datagen.builder import FOAM_DENSITY
 from datagen.foam import PACKING
 from datagen.physics import contact_threshold
 from datagen.scene import Foam
 from datagen.settle import BEAD_FRICTION, BEAD_ROLLING, rays, supports
-from amodal.grasp.kinova import FINGER, PALM, KinovaArm
 
 FOAM_PHYSICS = ("off", "local")
 GRAVITY = 9.81
@@ -136,7 +136,7 @@ class LocalFoam:
         self.push = 0.0
         self.peak_push, self.peak_load = 0.0, 0.0
 
-    def __enter__(self) -> "LocalFoam":
+    def __enter__(self) -> LocalFoam:
         """Set the trial's contact settings and make the spheres resting on the target."""
         self._threshold.__enter__()
         pb.setPhysicsEngineParameter(collisionFilterMode=0, numSolverIterations=self.config.solver_iterations,

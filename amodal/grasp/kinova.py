@@ -30,6 +30,7 @@ from pathlib import Path
 
 import numpy as np
 import pybullet as pb
+
 from datagen.scene import pose_matrix
 from manifests import atomic
 

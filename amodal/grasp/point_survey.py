@@ -22,11 +22,18 @@ from pathlib import Path
 import numpy as np
 
 import manifests
-from amodal.evaluation.detections import (VISIBLE_GT, Detections, DetectionsFile, VisibleSource, aligned, detected_sample,
-                                   ground_truth, match)
+from amodal.evaluation.detections import (
+    VISIBLE_GT,
+    Detections,
+    DetectionsFile,
+    VisibleSource,
+    aligned,
+    detected_sample,
+    ground_truth,
+    match,
+)
 from amodal.evaluation.predictor import Predictor, predict_masks, predictor_name, predictor_record
-from amodal.grasp.points import (GraspPointError, back_project, grasp_pixel, principal_axes,
-                                 robust_depth, top_grasp)
+from amodal.grasp.points import GraspPointError, back_project, grasp_pixel, principal_axes, robust_depth, top_grasp
 from amodal.grasp.regions import REGIONS, split_regions
 from amodal.grasp.table import count_by_class, markdown
 from manifests.progress import progress

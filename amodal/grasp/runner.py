@@ -28,8 +28,8 @@ ground truth); an instance no detection is matched to is a ``Fail``, ``not detec
 simulation.
 
 Targets (``ReplayConfig.target``: a text such as ``"blue bowl"``, or ``"each"``; trials chosen
-by :mod:`amodal.grasp.trials`): the trial's object is the ground-truth instance the text names; the
-text is looked up among the source's detections (:func:`amodal.grasp.targets.select_detection`: by
+by :mod:`amodal.grasp.trial_selection`): the trial's object is the ground-truth instance the text
+names; the text is looked up among the source's detections (:func:`amodal.grasp.targets.select_detection`: by
 name, or by class probability where a segmenter's detections carry them), the selected
 detection's amodal mask gives the grasp point, and no match or several are a ``Fail`` (``target
 not found``, ``target ambiguous``); a targeted trial records the ``target``, the selected
@@ -57,11 +57,9 @@ import numpy as np
 import pybullet as pb
 
 import manifests
-from datagen.assets import Library
-from datagen.pipeline import rebuild_world
-from datagen.scene import pose_matrix
 from amodal.evaluation.detections import VisibleSource, ground_truth
 from amodal.evaluation.predictor import Predictor, predictor_name, predictor_record
+from amodal.grasp.arm_trial import GraspConfig, run_trial
 from amodal.grasp.foam_contact import FOAM_PHYSICS, FoamContactConfig, LocalFoam
 from amodal.grasp.kinova import ArmConfig, KinovaArm
 from amodal.grasp.point_survey import NOT_DETECTED, Completed, completed, source_settings, visible_words
@@ -69,9 +67,11 @@ from amodal.grasp.points import GraspPointError, project, top_grasp
 from amodal.grasp.regions import REGION_A, split_regions
 from amodal.grasp.table import OUTCOMES, TARGET_OUTCOMES, WRONG_OBJECT, count_by_class, markdown
 from amodal.grasp.targets import SELECTED, Target, detection_names, select_detection
-from amodal.grasp.trial import GraspConfig, run_trial
-from amodal.grasp.trials import SCENES, Trial, has_provenance, select_target_trials, select_trials
+from amodal.grasp.trial_selection import SCENES, Trial, has_provenance, select_target_trials, select_trials
 from amodal.grasp.video import Recorder
+from datagen.assets import Library
+from datagen.pipeline import rebuild_world
+from datagen.scene import pose_matrix
 from manifests.errors import ConfigError, InputError
 from manifests.progress import progress
 from manifests.shard import sha256_file

@@ -28,9 +28,9 @@ from dataclasses import dataclass
 import numpy as np
 
 import manifests
+from amodal.evaluation.detections import Detections
 from datagen.colour_names import PALETTE, pixels_colour_name
 from datagen.object_colours import recorded_colour_name
-from amodal.evaluation.detections import Detections
 from manifests.errors import InputError
 
 EACH = "each"

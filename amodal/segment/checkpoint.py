@@ -1,51 +1,29 @@
-"""Segmenter checkpoints: one ``torch.save`` file, written atomically, that rebuilds its model.
+"""Segmenter checkpoints: the shared training-run file (``lacnet.run_checkpoint``) of format
+``"segmenter-checkpoint"`` version 1, and the model it rebuilds.
 
-Contents (a dict)::
-
-    format          "segmenter-checkpoint"
-    format_version  1
-    config          the full training config (``amodal.segment.train.TrainConfig`` as a dict); the
-                    model is rebuilt from its ``amodal.segment.presets.Schedule`` fields and ``input``
-    config_hash     sha256 of the config fields that change results (``lacnet.checkpoint.config_hash``)
-    classes         the class names, in model order (class i + 1; 0 is the background)
-    backbone_init   "random" or "sha256:<hex>" of the ImageNet state-dict file used at step 0
-                    (then the backbone's batch norms are frozen, ``amodal.segment.model``)
-    step            optimiser steps done
-    model           the model's state dict (CPU tensors)
-    train_state     optimiser, scheduler and RNG states (``lacnet.checkpoint.rng_state``) and the
-                    open log window: what ``resume`` needs to continue bit for bit
+``config`` is ``amodal.segment.train.TrainConfig`` as a dict; the model is rebuilt from its
+``amodal.segment.presets.Schedule`` fields and ``input``. Entry of its own: ``classes``, the class
+names in model order (class i + 1; 0 is the background), after ``config_hash``. A ``backbone_init``
+other than "random" means the backbone's batch norms were frozen (``amodal.segment.model``).
 """
 from __future__ import annotations
 
 import os
 from typing import Any
 
-import torch
 from torchvision.models.detection import MaskRCNN
 
-from lacnet.checkpoint import config_hash, first_line, read_payload
-from manifests import atomic
-from manifests.errors import InputError
 from amodal.segment.model import build_model, schedule_of
+from lacnet.run_checkpoint import CheckpointFormat, first_line
+from manifests.errors import InputError
 
-CHECKPOINT_FORMAT = "segmenter-checkpoint"
-CHECKPOINT_VERSION = 1
+FORMAT = CheckpointFormat("segmenter-checkpoint", 1, "a segmenter checkpoint")
 RANDOM_INIT = "random"
-
-
-def save(path: str | os.PathLike, *, config: dict, classes: list[str], step: int, model: dict,
-         backbone_init: str, train_state: dict) -> None:
-    """Write a checkpoint to ``path`` atomically (temporary name, then rename)."""
-    payload = {"format": CHECKPOINT_FORMAT, "format_version": CHECKPOINT_VERSION, "config": config,
-               "config_hash": config_hash(config), "classes": list(classes), "backbone_init": backbone_init,
-               "step": step, "model": model, "train_state": train_state}
-    with atomic.atomic_path(path) as tmp:
-        torch.save(payload, tmp)
 
 
 def load(path: str | os.PathLike) -> dict[str, Any]:
     """Read and check a checkpoint; InputError naming ``path`` when missing, corrupt or foreign."""
-    payload = read_payload(path, name=CHECKPOINT_FORMAT, version=CHECKPOINT_VERSION, what="a segmenter checkpoint")
+    payload = FORMAT.read(path)
     missing = [k for k in ("config", "classes", "backbone_init", "step", "model") if k not in payload]
     if missing:
         raise InputError(f"{path}: segmenter checkpoint lacks {', '.join(missing)}")

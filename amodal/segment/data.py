@@ -27,11 +27,11 @@ import torch
 from torch.utils.data import Dataset, Sampler
 
 import manifests
+from amodal.segment.model import input_channels
 from lacnet.data import DEPTH_FAR, DEPTH_NEAR, INPAINT_RADIUS
 from lacnet.image_augment import ImageAugment, augment_rgbd, scale_crop
 from manifests.errors import ConfigError, InputError
 from manifests.sample import mask_boxes
-from amodal.segment.model import input_channels
 
 
 def depth_channel(depth: np.ndarray) -> np.ndarray:

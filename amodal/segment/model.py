@@ -33,11 +33,11 @@ from torchvision.models.detection.rpn import RPNHead
 from torchvision.ops import MultiScaleRoIAlign
 from torchvision.ops.misc import FrozenBatchNorm2d
 
+from amodal.segment.heads import SharedBoxPredictor, SharedMaskPredictor, score_by_foreground
+from amodal.segment.presets import Schedule
 from lacnet.data import IMAGENET_MEAN, IMAGENET_STD
 from lacnet.model import BACKBONES, load_backbone_state
 from manifests.errors import ConfigError, InputError
-from amodal.segment.heads import SharedBoxPredictor, SharedMaskPredictor, score_by_foreground
-from amodal.segment.presets import Schedule
 
 INPUTS = ("rgbd", "rgb")
 ASPECT_RATIOS = (0.5, 1.0, 2.0)

@@ -97,7 +97,8 @@ def detect(model: MaskRCNN, image: torch.Tensor) -> tuple[dict[str, torch.Tensor
     return model.transform.postprocess(found, images.image_sizes, [tuple(image.shape[-2:])])[0], probs
 
 
-def load_segmenter(path: str | os.PathLike, *, device: str = "cpu", score_threshold: float = SCORE_THRESHOLD) -> Segmenter:
+def load_segmenter(path: str | os.PathLike, *, device: str = "cpu",
+                   score_threshold: float = SCORE_THRESHOLD) -> Segmenter:
     """A :class:`Segmenter` for the checkpoint at ``path`` run on ``device``; InputError naming
     it when unusable (:func:`amodal.segment.checkpoint.load_model`)."""
     model, payload = checkpoint.load_model(path)

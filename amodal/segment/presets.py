@@ -4,14 +4,16 @@ from __future__ import annotations
 
 from dataclasses import asdict, dataclass, field
 
-from lacnet.image_augment import KINECT_LIKE, ImageAugment
+from lacnet.image_augment import KINECT_LIKE
+from lacnet.schedule import TrainingSchedule
 from manifests.errors import InputError
 
 
 @dataclass
-class Schedule(ImageAugment):
-    """Model size, the training augmentation and the optimisation schedule; a preset names one and
-    ``amodal.segment.train.TrainConfig`` extends it with the run's own settings.
+class Schedule(TrainingSchedule):
+    """Model size, the training augmentation and the optimisation schedule (the fields every trainer
+    shares: :class:`lacnet.schedule.TrainingSchedule`; ``grad_clip`` the segmenter's own); a preset
+    names one and ``amodal.segment.train.TrainConfig`` extends it with the run's own settings.
 
     Model (``amodal.segment.model.build_model``): ``backbone`` a torchvision ResNet with
 ``backbone_width`` channels at layer1, doubling per stage (torchvision: 64; only 64 takes
@@ -52,17 +54,7 @@ per category). ``min_size`` / ``max_size``: images are resized
     rpn_batch_per_image: int
     box_batch_per_image: int
     detections_per_image: int
-    batch_size: int
-    steps: int
-    lr: float
-    weight_decay: float
-    warmup_steps: int
     grad_clip: float
-    checkpoint_every: int
-    log_every: int
-    val_every: int
-    val_images: int
-    num_workers: int
     scale_jitter: float = field(default=0.0, kw_only=True)
 
 
@@ -85,11 +77,9 @@ RESNET50_FPN = Preset(
 
 # Sized for the demo's 320x240 foam scenes (14 classes) on two CPU cores: a ResNet-18 at half
 # torchvision's width with a 32-channel FPN, images at 192x256, shared heads,
-# 128 RoIs per image from 300 proposals, batch 2. Fewer pixels and layers let it see more images
-# in the same minutes, which matters more than model size from random initialisation; the 1,030
-# steps are the demo's (6.4 epochs of its 320 training images). Beside other jobs run it with
-# OMP_NUM_THREADS=1 (two OpenMP threads on busy cores are several times slower).
-# benchmarks/segment.py prints the cost per image; docs/RESULTS.md what it finds, docs/EXPERIMENTS.md how it was chosen.
+# 128 RoIs per image from 300 proposals, batch 2, the demo's number of steps. Beside other jobs
+# run it with OMP_NUM_THREADS=1. benchmarks/segment.py prints the cost per image; docs/RESULTS.md
+# what it finds, docs/EXPERIMENTS.md how it was chosen and what the sizing rests on.
 # It trains with the Kinect-like augmentation (lacnet.image_augment.KINECT_LIKE) and scales of 0.75-1.25:
 # the demo runs it on real frames.
 CPU_SMALL = Preset(

@@ -9,9 +9,10 @@ Detections`` (default :func:`amodal.evaluation.detections.ground_truth`; a segme
 
 Out: :class:`amodal.evaluation.detections.Detections` with ``masks`` (K, H, W) bool, SAM's mask for the
 box of each of the box source's K masks, in the same order, and the box source's
-``categories``, ``scores``, ``instance_ids`` and class probabilities (so :func:`amodal.evaluation.detections.match` pairs SAM's
-masks with the instances the boxes came from). A box-source mask that is empty gives an empty mask
-(there is no box to prompt with); an image without boxes gives (0, H, W).
+``categories``, ``scores``, ``instance_ids`` and class probabilities (so
+:func:`amodal.evaluation.detections.match` pairs SAM's masks with the instances the boxes came from).
+A box-source mask that is empty gives an empty mask (there is no box to prompt with); an image
+without boxes gives (0, H, W).
 
 Boxes: each box-source mask becomes ``[x_min, y_min, x_max, y_max]`` in frame pixels, the column
 and row indexes of its extreme pixels (``x_max = x + w`` of the manifests' ``[x, y, w, h]``

@@ -1,7 +1,8 @@
 """The renderer interfaces: a settled scene description and a camera in, images out.
 
-A backend (:mod:`datagen.render.pybullet_render`, :mod:`datagen.render.blender_render`) is made
-from the scene description and implements :class:`Renderer`:
+A backend (:mod:`datagen.render.pybullet_render`, :mod:`datagen.render.blender_render`, or any
+registered in :data:`datagen.render.registry.RENDERERS`) is made from the settled scene and
+implements :class:`Renderer`:
 
 - ``render(camera, light) -> Frame``: the whole scene. ``Frame.rgb`` (H, W, 3) uint8,
   ``Frame.depth`` (H, W) float32 metres along the optical axis (0 where nothing was hit), and
@@ -53,7 +54,7 @@ class Window:
         return self.y1 - self.y0
 
     @classmethod
-    def full(cls, camera: Camera) -> "Window":
+    def full(cls, camera: Camera) -> Window:
         """The whole image of ``camera``."""
         return cls(0, 0, camera.width, camera.height)
 

@@ -52,7 +52,7 @@ class Surface:
     color: list[float]
     roughness: float
     metallic: float
-    image: "Path | bpy.types.Image | None" = None
+    image: Path | bpy.types.Image | None = None
     bump: float = 0.0
     noise: float = 0.0
     specular: float = 0.5
@@ -116,7 +116,7 @@ def compositor() -> tuple:
     return tree.nodes.new("CompositorNodeComposite"), layers.outputs["Image"], combine.outputs[0]
 
 
-def material(name: str, surface: Surface) -> "bpy.types.Material":
+def material(name: str, surface: Surface) -> bpy.types.Material:
     """A Principled BSDF material of ``surface`` (image x colour, optional bump and noise)."""
     mat = bpy.data.materials.new(name)
     mat.use_nodes = True
@@ -157,7 +157,7 @@ def material(name: str, surface: Surface) -> "bpy.types.Material":
 
 
 def numpy_mesh(name: str, vertices: np.ndarray, faces: np.ndarray, normals: np.ndarray | None = None,
-               uvs: np.ndarray | None = None) -> "bpy.types.Mesh":
+               uvs: np.ndarray | None = None) -> bpy.types.Mesh:
     """A Blender mesh of triangles, with per-vertex normals and UVs when given."""
     mesh = bpy.data.meshes.new(name)
     mesh.from_pydata(np.asarray(vertices, dtype=np.float64).tolist(), [], np.asarray(faces).tolist())
@@ -171,7 +171,7 @@ def numpy_mesh(name: str, vertices: np.ndarray, faces: np.ndarray, normals: np.n
     return mesh
 
 
-def add_object(name: str, data, mat=None, pass_index: int = 0) -> "bpy.types.Object":
+def add_object(name: str, data, mat=None, pass_index: int = 0) -> bpy.types.Object:
     """Link a new object showing ``data`` into the scene, with ``mat`` as an object-level material."""
     obj = bpy.data.objects.new(name, data)
     bpy.context.scene.collection.objects.link(obj)
@@ -206,7 +206,7 @@ def obj_mesh(path: Path, cache: dict) -> tuple:
     return cache[key]
 
 
-def primitive_mesh(kind: str, dimensions) -> "bpy.types.Mesh":
+def primitive_mesh(kind: str, dimensions) -> bpy.types.Mesh:
     """A PyBullet primitive visual shape (``box`` extents, ``sphere`` radius, ``cylinder``
     length and radius) as a Blender mesh, built by :mod:`datagen.meshes`."""
     if kind == "box":
@@ -284,7 +284,7 @@ def add_foam(foam: Foam, instanced: bool, rng: np.random.Generator) -> None:
         add_object("filler", numpy_mesh("filler", verts, faces), material("filler", filler))
 
 
-def _sphere_instancer(sphere, mat, instanced: bool) -> "bpy.types.GeometryNodeTree":
+def _sphere_instancer(sphere, mat, instanced: bool) -> bpy.types.GeometryNodeTree:
     """Geometry nodes: ``sphere``'s mesh with ``mat``, instanced on every point at its radius."""
     tree = bpy.data.node_groups.new("foam_spheres", "GeometryNodeTree")
     tree.interface.new_socket("Geometry", in_out="INPUT", socket_type="NodeSocketGeometry")

@@ -34,7 +34,8 @@ HARD_SHADOW_ANGLE = 10.0
 def lighting(light: Light) -> dict:
     """The TinyRenderer's light arguments for ``light`` (see the module docstring)."""
     return dict(lightDirection=light.direction, lightColor=light.color, lightDistance=LIGHT_DISTANCE,
-                shadow=int(light.angle <= HARD_SHADOW_ANGLE), lightAmbientCoeff=light.sky_irradiance / REFERENCE_IRRADIANCE,
+                shadow=int(light.angle <= HARD_SHADOW_ANGLE),
+                lightAmbientCoeff=light.sky_irradiance / REFERENCE_IRRADIANCE,
                 lightDiffuseCoeff=light.irradiance / REFERENCE_IRRADIANCE, lightSpecularCoeff=SPECULAR)
 
 

@@ -9,7 +9,7 @@ be replayed.
 """
 from __future__ import annotations
 
-from typing import Iterator
+from collections.abc import Iterator
 
 import manifests
 from amodal.grasp.targets import EACH, Target, instance_names, nameable, parse_target, target_instance

@@ -6,7 +6,8 @@ Tree written under ``out``::
     <split>/<scene>/color/<id>.png                 8-bit RGB
     <split>/<scene>/depth/<id>.png                 uint16 counts = round(metres / depth_scale)
 
-One JSON per manifest split (images in no split go to split ``unsplit``); ``<scene>`` is
+One JSON per manifest split (images in no split go to split ``unsplit``, grouped as the standard
+COCO export groups them, ``converters.coco_export``, which also encodes the PNGs); ``<scene>`` is
 ``meta["scene_type"]`` when the sample has one (bin / tabletop for UOAIS-Sim data), else ``scene``.
 As in UOAIS-Sim, image ids start at 0 and annotation ids at 1, and ``images`` holds one entry
 per annotation, in annotation order (images without instances follow, one entry each); the class
@@ -24,32 +25,22 @@ from __future__ import annotations
 import logging
 from pathlib import Path
 
-import cv2
 import numpy as np
 
-from converters import key_part
+from converters.coco_export import colour_bgr, dataset_splits, png_bytes
+from converters.source_files import key_part
 from converters.uoais_sim import DEFAULT_DEPTH_SCALE, annotation_file
-
 from manifests import atomic
-from manifests.dataset import Dataset, load
 from manifests.codecs import encode_coco_rle
+from manifests.dataset import load
 from manifests.errors import ConfigError, InputError
 from manifests.progress import progress
 from manifests.sample import Sample
 
 log = logging.getLogger(__name__)
 
-UNSPLIT = "unsplit"
 DEFAULT_SCENE = "scene"
 CATEGORY = {"id": 1, "name": "object", "supercategory": "object"}
-
-
-def split_groups(ds: Dataset) -> list[tuple[str, list[str]]]:
-    """``(split, keys)`` per manifest split, then the keys in no split under ``unsplit``."""
-    groups = [(name, list(keys)) for name, keys in ds.manifest["splits"].items()]
-    listed = {key for _, keys in groups for key in keys}
-    rest = [key for key in ds.keys if key not in listed]
-    return groups + ([(UNSPLIT, rest)] if rest else [])
 
 
 def depth_png(sample: Sample, scale: float) -> np.ndarray:
@@ -60,18 +51,6 @@ def depth_png(sample: Sample, scale: float) -> np.ndarray:
                          f"uint16 at {scale:g} m per count (or is negative / not finite); "
                          f"use a larger --depth-scale")
     return counts.astype(np.uint16)
-
-
-def colour_bgr(sample: Sample) -> np.ndarray:
-    """The sample's colour image in OpenCV's channel order, for writing."""
-    return np.ascontiguousarray(sample.rgb[:, :, ::-1])
-
-
-def png_bytes(image: np.ndarray) -> bytes:
-    ok, buf = cv2.imencode(".png", image)
-    if not ok:
-        raise InputError(f"cannot encode a {image.shape} {image.dtype} image as PNG")
-    return buf.tobytes()
 
 
 def export_image(out: Path, split: str, image_id: int, sample: Sample, depth_scale: float,
@@ -101,7 +80,7 @@ def export(manifest: str | Path, out: str | Path, *, depth_scale: float = DEFAUL
         raise ConfigError("depth_scale", depth_scale, "need > 0")
     out = Path(out)
     ds = load(manifest)
-    groups = split_groups(ds)
+    groups = dataset_splits(ds)
     bar = progress(None, total=sum(len(keys) for _, keys in groups), desc="export uoais-coco",
                    unit="image", enabled=show_progress)
     try:

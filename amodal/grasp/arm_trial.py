@@ -21,16 +21,16 @@ in metres, times in simulated seconds.
 """
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
-from typing import Callable
 
 import numpy as np
 import pybullet as pb
 
-from datagen.scene import pose_matrix
 from amodal.grasp.foam_contact import LocalFoam
 from amodal.grasp.kinova import FINGER_LIMITS, FINGERTIP_REACH, READY, KinovaArm, finger_opening
 from amodal.grasp.points import GraspPose
+from datagen.scene import pose_matrix
 
 
 @dataclass

@@ -37,10 +37,12 @@ Instances with an empty visible mask (fully hidden) are kept, for their amodal m
 detector to find a crowd annotation (it takes ``iscrowd`` as its ignore flag), detectron2 leaves
 crowd annotations out of training targets and mmdetection skips ``ignore`` ones.
 
-What differs from the UOAIS-Sim layout (``converters.uoais_coco``): there ``segmentation`` is the
+What differs from the UOAIS-Sim layout (``converters.uoais_export``): there ``segmentation`` is the
 amodal mask and the visible one is ``visible_mask``, boxes are ``w = x_max - x_min``, there is one
 class ``object``, image ids restart at 0 per split and ``images`` repeats an image once per
 annotation; here every field means what standard COCO means by it, and the amodal ones are extra.
+That export builds on this module's pieces: the images grouped by split (:func:`dataset_splits`,
+``unsplit`` for keys in no split) and the colour PNGs (:func:`colour_bgr`, :func:`png_bytes`).
 """
 from __future__ import annotations
 
@@ -48,9 +50,11 @@ import logging
 from dataclasses import dataclass
 from pathlib import Path
 
+import cv2
+import numpy as np
 from pycocotools import mask as mask_utils
 
-from converters import key_part, uoais_coco
+from converters.source_files import key_part
 from manifests import atomic
 from manifests.codecs import encode_coco_rle
 from manifests.dataset import Dataset, load
@@ -60,7 +64,7 @@ from manifests.sample import Sample
 
 log = logging.getLogger(__name__)
 
-UNSPLIT = uoais_coco.UNSPLIT
+UNSPLIT = "unsplit"
 NO_SPLITS = "all"
 DEFAULT_CATEGORY = "object"
 
@@ -72,6 +76,27 @@ class Exported:
     images: dict[str, int]
     instances: int
     categories: list[str]
+
+
+def dataset_splits(ds: Dataset) -> list[tuple[str, list[str]]]:
+    """``(split, keys)`` per manifest split, then the keys in no split under ``unsplit``."""
+    groups = [(name, list(keys)) for name, keys in ds.manifest["splits"].items()]
+    listed = {key for _, keys in groups for key in keys}
+    rest = [key for key in ds.keys if key not in listed]
+    return groups + ([(UNSPLIT, rest)] if rest else [])
+
+
+def colour_bgr(sample: Sample) -> np.ndarray:
+    """The sample's colour image in OpenCV's channel order, for writing."""
+    return np.ascontiguousarray(sample.rgb[:, :, ::-1])
+
+
+def png_bytes(image: np.ndarray) -> bytes:
+    """``image`` (OpenCV channel order) encoded as PNG; InputError when it cannot be."""
+    ok, buf = cv2.imencode(".png", image)
+    if not ok:
+        raise InputError(f"cannot encode a {image.shape} {image.dtype} image as PNG")
+    return buf.tobytes()
 
 
 def annotation_file(split: str) -> str:
@@ -86,7 +111,7 @@ def image_folder(split: str) -> str:
 
 def split_groups(ds: Dataset) -> list[tuple[str, list[str]]]:
     """``(folder name, keys)`` per split (module docstring); InputError if two names clash."""
-    groups = uoais_coco.split_groups(ds)
+    groups = dataset_splits(ds)
     if not ds.manifest["splits"] and groups:
         groups = [(NO_SPLITS, groups[0][1])]
     named = [(key_part(name), keys) for name, keys in groups]
@@ -155,7 +180,7 @@ def export(manifest: str | Path, out: str | Path, *, show_progress: bool | None 
                 images, anns = [], []
                 for key in keys:
                     sample = ds.get(key)
-                    atomic.write_bytes(out / image_folder(split) / f"{sample.key}.png", uoais_coco.png_bytes(uoais_coco.colour_bgr(sample)))
+                    atomic.write_bytes(out / image_folder(split) / f"{sample.key}.png", png_bytes(colour_bgr(sample)))
                     images.append(image_entry(sample, image_id))
                     anns.extend(instance_annotations(sample, image_id, ann_id))
                     image_id, ann_id = image_id + 1, ann_id + len(sample)

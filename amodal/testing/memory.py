@@ -1,6 +1,6 @@
 """This process's memory as the kernel counts it (Linux ``/proc/self/status``), in MB.
 
-For the memory regression tests: Python's own accounting (tracemalloc) misses what C extensions
+A fixture of the memory regression tests: Python's own accounting (tracemalloc) misses what C extensions
 allocate, and a process's resident set is what runs a machine out of memory.
 """
 from __future__ import annotations

@@ -1,6 +1,6 @@
 """Small source trees of UOAIS-Sim, OSD-amodal and BOP, laid out as docs/SOURCES.md describes.
 
-They stand in for the released datasets in tests and benchmarks (generated ellipse scenes).
+Fixtures: they stand in for the released datasets in tests and benchmarks (generated ellipse scenes).
 Quirks reproduced: COCO RLE made with pycocotools, uint16 PNG depth (0.1 mm, mm, BOP depth_scale),
 ``images`` entries duplicated once per annotation, image ids from 0 and annotation ids from 1,
 no zero padding in UOAIS-Sim names, 0/1 and 0/255 and 3-channel mask PNGs (one with only the red
@@ -60,7 +60,8 @@ def scene(rng: np.random.Generator, h: int, w: int, n: int, hide_first: bool = F
             axes = (max(2, scale // 10), max(2, scale // 12))
         else:
             cy, cx = int(rng.integers(0, h)), int(rng.integers(0, w))
-            axes = (int(rng.integers(scale // 12 + 2, scale // 4 + 3)), int(rng.integers(scale // 14 + 2, scale // 5 + 3)))
+            axes = (int(rng.integers(scale // 12 + 2, scale // 4 + 3)),
+                    int(rng.integers(scale // 14 + 2, scale // 5 + 3)))
         cv2.ellipse(canvas, (cx, cy), axes, float(rng.uniform(0, 180)), 0, 360, 1, -1)
         amodal[k] = canvas > 0
         colour = rng.uniform(30, 230, size=3)
