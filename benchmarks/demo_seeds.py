@@ -1,71 +1,127 @@
-"""The demo over several seeds: held-out mIoU full / occ of the two baselines and LAC-Net, and the
-Good grasps of every grasp-point source, per seed and as mean +- standard deviation.
+"""The demo over several seeds: each seed's figures read from its finished demo folder, the seeds
+split into the group that chose the recipe and the confirmation group, and the rule that decides
+LAC-Net's claims in a group.
 
-    python -m benchmarks.demo_seeds demo-0 demo-1 demo-2 [--lacnet lacnet]
-
-Each argument is the ``--out`` folder of one ``amodal demo --seed S`` run (finished); the script
-only reads their ``eval/*.json`` and ``grasp/*.json`` reports and prints a markdown table.
-``--lacnet NAME`` reads LAC-Net's two reports from ``eval/NAME.json`` and ``grasp/NAME.json``
-instead of the demo's own ``lacnet.json``: another checkpoint on the same scenes, e.g.
+Reading (:func:`read_run`): one finished ``amodal demo --out`` folder's reports (``demo.json``,
+``eval/*.json``, ``grasp/*.json``) and the scene maps of its held-out and grasp datasets; nothing
+is computed again. ``lacnet`` names LAC-Net's two reports, ``eval/NAME.json`` and
+``grasp/NAME.json`` (default the demo's own ``lacnet``): another checkpoint on the same scenes, e.g.
 
     amodal eval demo-0/data/heldout --method other.pt --out demo-0/eval/other.json
     amodal grasp replay demo-0/data/grasp --masks other.pt --out demo-0/grasp/other.json
 
-A claim "LAC-Net beats the better baseline on a metric" (the better by mean over the seeds) is
-judged by a named test: the one-sided paired t-test over seeds of the per-seed leads (n - 1
-degrees of freedom), **holds** at p < 0.05. Beside it, the 95 % bootstrap interval of the lead
-over the pooled seeds, resampling scenes (a scene = all views and instances of one generated
-scene of one seed: ``amodal.evaluation.compare``). Grasp sources are compared over the trials of
-every seed pooled, one pair per object of a scene (its views averaged), with the exact sign test.
-Seeds are reported in two groups: those that chose options of the recipe (``CHOICE_SEEDS``) and
-the confirmation seeds (any other), each run with the recipe hash its folder records
-(``amodal.demo.job.recipe_hash``): only runs of the frozen recipe (``FROZEN_RECIPE``) confirm it.
+Groups (:class:`GroupSplit`, data the results page records): the seeds whose results chose options
+of the recipe (``choice_seeds``) and the confirmation seeds (every other seed). Every run is of the
+one recipe the page is of (``recipe``: ``amodal.demo.job.recipe_hash`` of its job record), and a
+group pools runs of one code only: one ``source_digest`` of ``demo.json``'s ``code`` record, or every
+run without one ("code not recorded"), unless ``allow_mixed_code``.
+
+The rule (:func:`decide`): each claim of a group -- LAC-Net's mIoU full and mIoU occ against the
+baseline better by mean over the group's seeds (on the held-out scenes, and on the novel-shape set
+of ``benchmarks.unseen_classes`` where it was made), and its Good grasps against the convex-hull
+centre and against the visible-mask centre -- is decided by the one-sided paired t-test over the
+seeds of the per-seed leads (mIoU: percentage points; Good grasps: the seed's Good count less the
+baseline's on the same trials), n - 1 degrees of freedom, with Holm's correction over the family of
+the claims the group decides; a claim is supported at Holm-adjusted p < ``ALPHA``. A confirmation
+group decides nothing with fewer than ``MIN_SEEDS`` seeds; the choice group decides nothing at all:
+its seeds chose the recipe, its p-values are figures. Supporting figures, which decide nothing: the
+95 % bootstrap interval of the mIoU lead over the pooled seeds resampling scenes (a scene: every
+view and instance of one generated scene of one seed), and the exact sign test of Good grasps over
+the objects of the pooled grasp scenes, one pair per object, its views averaged
+(``amodal.evaluation.compare``).
+
+Formats (JSON-ready; ``docs/results.json`` holds one group record per group):
+
+- run figures (:func:`run_figures`): ``{"seed": int, "folder": name, "recipe": 12 hex, "code":
+  code record | None, "miou": {method: {metric: percent}}, "good": {source: Good count},
+  "trials": [trial count of each source]}``;
+- claim: ``{"id": "heldout/miou_full" | "heldout/miou_occ" | "grasp/convex-hull" | "grasp/visible" |
+  "novel/miou_full" | "novel/miou_occ", "against": baseline method, "seeds": [int], "leads":
+  [per-seed lead], "lead": their mean, "lacnet": mean, "baseline": mean, "t": float | None (None with
+  a p: no spread over the seeds), "p": one-sided p | None (one seed), "p_holm": Holm-adjusted p |
+  None (not in the family), "decision": SUPPORTED | NOT_SUPPORTED | NOT_DECIDED | CHOSE, "support":
+  {"interval": [lo, hi], "scenes": int, "instances": int} (mIoU) | {"pairs": int, "good": [LAC-Net,
+  baseline], "wins": int, "losses": int, "objects": int, "p": two-sided sign-test p} (grasps)}``;
+- group record (:func:`group_record`): ``{"kind": CHOICE | CONFIRMATION, "seeds": [int], "code":
+  {"digests": [source digest | None], "mixed": bool}, "runs": [run figures], "means": {method:
+  {metric: [mean, sd]}}, "good_means": {source: [mean, sd]} | None (no grasp replays), "novel":
+  {"seeds": [int], "runs": [run figures], "means": ...} | None, "claims": [claim], "family": [claim id]}``.
 """
 from __future__ import annotations
 
-import argparse
 import json
+import math
 import statistics
+from dataclasses import dataclass
 from pathlib import Path
 
 from amodal.demo.job import JOB_NAME, recipe_hash
-from amodal.evaluation.compare import bootstrap_difference, paired, paired_t_test, scenes_of, unit_sign_test
+from amodal.evaluation.compare import bootstrap_difference, holm, paired, paired_t_test, scenes_of, unit_sign_test
+from manifests.errors import InputError
 
 METHODS = {"visible": "visible", "convex-hull": "convex hull", "lacnet": "LAC-Net"}
 BASELINES = ("visible", "convex-hull")
 GRASPS = {"visible": "visible", "convex-hull": "hull", "lacnet": "LAC-Net", "gt-amodal": "GT"}
+GRASP_BASELINES = ("convex-hull", "visible")
 METRICS = ("miou_full", "miou_occ")
 FIELDS = {"miou_full": "iou_full", "miou_occ": "iou_occ"}
-CHOICE_SEEDS = (0, 10, 20, 30, 40, 50)  # seeds whose results chose options of the demo's recipe
-FROZEN_RECIPE = "23178bf28035"  # the recipe confirmed on fresh seeds (recipe_hash of its job record)
+CODE_FIELDS = ("commit", "dirty", "source_digest", "torch", "numpy", "python")
+CHOICE, CONFIRMATION = "choice", "confirmation"
+HELDOUT, GRASP, NOVEL = "heldout", "grasp", "novel"
+ALPHA = 0.05  # a claim is supported at Holm-adjusted p below this
+MIN_SEEDS = 5  # a confirmation group decides nothing with fewer seeds
+SUPPORTED, NOT_SUPPORTED, NOT_DECIDED, CHOSE = "supported", "not supported", "not decided", "chose the recipe"
+
+
+@dataclass
+class GroupSplit:
+    """How the runs form groups: the seeds that chose the recipe (the rest confirm it), the recipe
+    every run must be of (None: the one recipe the runs share), and whether one group may pool
+    runs of different code."""
+
+    choice_seeds: tuple[int, ...]
+    recipe: str | None = None
+    allow_mixed_code: bool = False
 
 
 def report(folder: Path, *parts: str) -> dict:
-    """The JSON file ``folder/parts...`` of a demo folder; exits naming it when it is missing."""
+    """The JSON file ``folder/parts...`` of a demo folder; InputError naming it when it is missing."""
     path = folder.joinpath(*parts)
     if not path.is_file():
-        raise SystemExit(f"{path}: missing; is {folder} a finished `amodal demo --out` folder?")
+        raise InputError(f"{path}: missing; is {folder} a finished `amodal demo --out` folder?")
     return json.loads(path.read_text())
 
 
+def code_of(folder: Path, job: dict) -> dict | None:
+    """The code record of a demo folder's job record (``amodal.code_record``); None for a folder
+    made before the demo recorded it."""
+    code = job.get("code")
+    if code is None:
+        return None
+    if not isinstance(code, dict) or not str(code.get("source_digest")).startswith("sha256:"):
+        raise InputError(f"{folder / JOB_NAME}: its code record has no sha256 source_digest")
+    return {field: code.get(field) for field in CODE_FIELDS}
+
+
 def read_run(folder: Path, lacnet: str = "lacnet") -> dict:
-    """``{"seed", "recipe", "miou": {method: {metric: value}}, "good": {source: count}, "trials":
-    [n, ...], "instances": {method: per-instance rows}, "rows": {source: trials}, "heldout_scenes",
-    "grasp_scenes"}`` of one finished demo folder, LAC-Net's reports named ``lacnet``; row keys and
-    scenes are ``(seed, ...)`` so that runs pool."""
+    """``{"seed", "folder", "recipe", "code", "miou": {method: {metric: value}}, "good": {source:
+    count}, "trials": [n, ...], "instances": {method: per-instance rows}, "rows": {source: trials},
+    "heldout_scenes", "grasp_scenes"}`` of one finished demo folder, LAC-Net's reports named
+    ``lacnet``; row keys and scenes are ``(seed, ...)`` so that runs pool."""
     files = {method: f"{lacnet if method == 'lacnet' else method}.json" for method in (*METHODS, *GRASPS)}
+    job = report(folder, JOB_NAME)
+    seed = job["seed"]
     evals = {method: report(folder, "eval", files[method]) for method in METHODS}
-    miou = {method: {m: evals[method]["instance"][m] for m in METRICS} for method in METHODS}
-    seed = report(folder, "run", "config.json")["seed"]
     good, trials, rows = {}, set(), {}
     for source in GRASPS:
         replay = report(folder, "grasp", files[source])
         good[source] = replay["table"]["total"]["Good"]
         trials.add(len(replay["trials"]))
         rows[source] = [{**t, "key": (seed, t["key"])} for t in replay["trials"]]
-    instances = {m: [{**r, "key": (seed, r["key"])} for r in evals[m]["per_instance"]] for m in METHODS}
-    return {"seed": seed, "recipe": recipe_hash(report(folder, JOB_NAME)), "miou": miou, "good": good,
-            "trials": sorted(trials), "rows": rows, "instances": instances,
+    return {"seed": seed, "folder": folder.name, "recipe": recipe_hash(job), "code": code_of(folder, job),
+            "miou": {m: {k: evals[m]["instance"][k] for k in METRICS} for m in METHODS}, "good": good,
+            "trials": sorted(trials), "rows": rows,
+            "instances": {m: [{**r, "key": (seed, r["key"])} for r in evals[m]["per_instance"]] for m in METHODS},
             "heldout_scenes": seeded(seed, scenes_of(folder / "data/heldout")),
             "grasp_scenes": seeded(seed, scenes_of(folder / "data/grasp"))}
 
@@ -75,103 +131,170 @@ def seeded(seed: int, scenes: dict[str, str]) -> dict[tuple, tuple]:
     return {(seed, key): (seed, scene) for key, scene in scenes.items()}
 
 
-def mean_sd(values: list[float]) -> tuple[float, float]:
-    """Mean and sample standard deviation (0 for a single value)."""
-    return statistics.fmean(values), statistics.stdev(values) if len(values) > 1 else 0.0
+def mean_sd(values: list[float | None]) -> list[float | None]:
+    """``[mean, sample standard deviation]`` of the values given (sd 0 for a single value; None for
+    a metric with no instance, e.g. mIoU occ of a set with nothing occluded)."""
+    given = [v for v in values if v is not None]
+    if not given:
+        return [None, None]
+    return [statistics.fmean(given), statistics.stdev(given) if len(given) > 1 else 0.0]
 
 
-def verdicts(runs: list[dict]) -> list[str]:
-    """One line per metric: LAC-Net's per-seed leads over the better baseline, the one-sided paired
-    t-test over seeds that decides the claim, and the scene-bootstrap interval of the pooled lead."""
-    lines = []
+def figure(value: float | None) -> str:
+    """A figure of a table, to one decimal; ``-`` where there is none."""
+    return "-" if value is None else f"{value:.1f}"
+
+
+def split_groups(runs: list[dict], split: GroupSplit) -> tuple[str, list[tuple[str, list[dict]]]]:
+    """``(recipe, [(CHOICE | CONFIRMATION, runs by seed)])``: the runs' one recipe and their groups
+    (those with runs); InputError for two runs of one seed or a run of another recipe."""
+    seeds = [r["seed"] for r in runs]
+    twice = sorted({s for s in seeds if seeds.count(s) > 1})
+    if twice:
+        raise InputError(f"seed(s) {', '.join(map(str, twice))}: more than one demo folder")
+    recipes = sorted({r["recipe"] for r in runs})
+    recipe = split.recipe or recipes[0]
+    other = [r for r in runs if r["recipe"] != recipe]
+    if other:
+        named = "" if split.recipe else "; name the recipe the page is of with --recipe"
+        raise InputError(", ".join(f"{r['folder']} (seed {r['seed']}) is of recipe {r['recipe']}" for r in other)
+                         + f", not {recipe}{named}")
+    runs = sorted(runs, key=lambda r: r["seed"])
+    groups = ((CHOICE, [r for r in runs if r["seed"] in split.choice_seeds]),
+              (CONFIRMATION, [r for r in runs if r["seed"] not in split.choice_seeds]))
+    return recipe, [(kind, group) for kind, group in groups if group]
+
+
+def code_check(kind: str, runs: list[dict], allow_mixed_code: bool) -> dict:
+    """``{"digests": the runs' source digests (None: not recorded), "mixed": more than one}``;
+    InputError for a mix unless ``allow_mixed_code``."""
+    digests = sorted({(r["code"] or {}).get("source_digest") for r in runs}, key=lambda d: (d is not None, d or ""))
+    if len(digests) > 1 and not allow_mixed_code:
+        raise InputError(f"the {kind} seeds' runs are of different code ("
+                         + ", ".join(f"{r['folder']}: {(r['code'] or {}).get('source_digest', 'code not recorded')}"
+                                     for r in runs)
+                         + "); rerun them on one code, or pool them anyway with --allow-mixed-code")
+    return {"digests": digests, "mixed": len(digests) > 1}
+
+
+def claim(cid: str, runs: list[dict], leads: list[float], lacnet: float, baseline: float, against: str,
+          support: dict) -> dict:
+    """A claim record (module docstring) before :func:`decide`: the t-test over the per-seed leads."""
+    t, p = paired_t_test(leads) if len(leads) > 1 else (None, None)
+    return {"id": cid, "against": against, "seeds": [r["seed"] for r in runs], "leads": leads,
+            "lead": statistics.fmean(leads), "lacnet": lacnet, "baseline": baseline,
+            "t": t if t is not None and math.isfinite(t) else None, "p": p, "support": support}
+
+
+def miou_claims(runs: list[dict], where: str) -> list[dict]:
+    """LAC-Net's mIoU full and occ claims over ``runs`` (``where``: HELDOUT or NOVEL), each against
+    the baseline better by mean over the runs, with the pooled lead's scene-bootstrap interval; no
+    claim on a metric some run has no figure for (mIoU occ of a set with nothing occluded)."""
     scenes = {k: v for r in runs for k, v in r["heldout_scenes"].items()}
+    claims = []
     for metric in METRICS:
-        stats = {m: mean_sd([r["miou"][m][metric] for r in runs]) for m in METHODS}
-        best = max(BASELINES, key=lambda m: stats[m][0])
-        leads = [r["miou"]["lacnet"][metric] - r["miou"][best][metric] for r in runs]
-        t, p = paired_t_test(leads)
+        if any(r["miou"][m][metric] is None for r in runs for m in METHODS):
+            continue
+        means = {m: statistics.fmean(r["miou"][m][metric] for r in runs) for m in METHODS}
+        best = max(BASELINES, key=means.get)
         pairs = paired([row for r in runs for row in r["instances"]["lacnet"]],
                        [row for r in runs for row in r["instances"][best]], FIELDS[metric])
         units = pairs.units(scenes)
         lo, hi = bootstrap_difference(pairs.a.astype(float), pairs.b.astype(float), units=units)
-        lines.append(f"- {metric}: LAC-Net {stats['lacnet'][0]:.1f} +- {stats['lacnet'][1]:.1f} vs {METHODS[best]} "
-                     f"{stats[best][0]:.1f} +- {stats[best][1]:.1f}: mean lead {statistics.fmean(leads):+.1f} (per "
-                     f"seed {', '.join(f'{d:+.1f}' for d in leads)}); one-sided paired t-test over {len(runs)} seeds "
-                     f"t = {t:.2f}, p = {p:.3f}: **{'holds' if p < 0.05 else 'not shown'}**; pooled lead 95 % "
-                     f"interval {lo:+.1f} to {hi:+.1f} resampling {len(set(units))} scenes")
-    return lines
+        claims.append(claim(f"{where}/{metric}", runs, [r["miou"]["lacnet"][metric] - r["miou"][best][metric]
+                                                        for r in runs], means["lacnet"], means[best], best,
+                            {"interval": [lo, hi], "scenes": len(set(units)), "instances": len(pairs)}))
+    return claims
 
 
-def grasp_tests(runs: list[dict]) -> list[str]:
-    """LAC-Net's grasp points against each simple source over the pooled trials: sign test over
-    the objects of the grasp scenes, each object's outcome averaged over its views."""
-    lines = []
+def grasp_claims(runs: list[dict]) -> list[dict]:
+    """LAC-Net's Good grasps against each grasp baseline: the per-seed differences in Good counts,
+    with the sign test over the objects of the pooled grasp scenes, each object's views averaged."""
     scenes = {k: v for r in runs for k, v in r["grasp_scenes"].items()}
-    for other in BASELINES:
+    claims = []
+    for other in GRASP_BASELINES:
         pairs = paired([t for r in runs for t in r["rows"]["lacnet"]],
                        [t for r in runs for t in r["rows"][other]], "outcome")
         a, b = pairs.a == "Good", pairs.b == "Good"
         wins, losses, p, objects = unit_sign_test(a, b, pairs.units(scenes, per_object=True))
-        lines.append(f"- Good grasps, LAC-Net vs {METHODS[other]} centre over {len(pairs)} paired trials: "
-                     f"{int(a.sum())} vs {int(b.sum())}; per object of a scene ({objects}), LAC-Net ahead on "
-                     f"{wins}, {METHODS[other]} on {losses}, sign test p = {p:.3g}: "
-                     f"**{'holds' if p < 0.05 and wins > losses else 'not shown'}**")
-    return lines
+        claims.append(claim(f"{GRASP}/{other}", runs, [r["good"]["lacnet"] - r["good"][other] for r in runs],
+                            statistics.fmean(r["good"]["lacnet"] for r in runs),
+                            statistics.fmean(r["good"][other] for r in runs), other,
+                            {"pairs": len(pairs), "good": [int(a.sum()), int(b.sum())], "wins": wins,
+                             "losses": losses, "objects": objects, "p": p}))
+    return claims
 
 
-def groups(runs: list[dict]) -> list[tuple[str, list[dict]]]:
-    """The runs split into the seeds that chose options and the confirmation seeds (the frozen
-    recipe's only), each group with its heading."""
-    choice = [r for r in runs if r["seed"] in CHOICE_SEEDS]
-    confirm = [r for r in runs if r["seed"] not in CHOICE_SEEDS]
-    other = sorted({r["recipe"] for r in confirm} - {FROZEN_RECIPE})
-    if other:
-        raise SystemExit(f"runs of recipe(s) {', '.join(other)} are not confirmation runs of the frozen "
-                         f"recipe {FROZEN_RECIPE}")
-    return [(heading, group) for heading, group in
-            ((f"Seeds that chose options ({', '.join(str(r['seed']) for r in choice)})", choice),
-             (f"Confirmation seeds, recipe {FROZEN_RECIPE} ({', '.join(str(r['seed']) for r in confirm)})", confirm))
-            if group]
+def decide(claims: list[dict], kind: str) -> list[str]:
+    """The rule (module docstring) on the claims of one group: sets each claim's ``p_holm`` and
+    ``decision``; returns the ids of the family Holm's correction ran over."""
+    family = [c for c in claims if c["p"] is not None and (kind == CHOICE or len(c["seeds"]) >= MIN_SEEDS)]
+    adjusted = dict(zip((c["id"] for c in family), holm([c["p"] for c in family])))
+    for c in claims:
+        c["p_holm"] = adjusted.get(c["id"])
+        if kind == CHOICE:
+            c["decision"] = CHOSE
+        elif c["p_holm"] is None:
+            c["decision"] = NOT_DECIDED
+        else:
+            c["decision"] = SUPPORTED if c["p_holm"] < ALPHA else NOT_SUPPORTED
+    return [c["id"] for c in family]
 
 
-def table(runs: list[dict]) -> str:
-    """The markdown table of the runs with a mean +- sd row; the Good grasps column only when the
-    runs have grasp replays."""
+def run_figures(run: dict) -> dict:
+    """The figures of one run that the results page shows (module docstring)."""
+    return {key: run[key] for key in ("seed", "folder", "recipe", "code", "miou", "good", "trials") if key in run}
+
+
+def set_figures(runs: list[dict]) -> dict:
+    """``{"seeds", "runs": [run figures], "means": {method: {metric: [mean, sd]}}}`` of a set of runs."""
+    return {"seeds": [r["seed"] for r in runs], "runs": [run_figures(r) for r in runs],
+            "means": {m: {k: mean_sd([r["miou"][m][k] for r in runs]) for k in METRICS} for m in METHODS}}
+
+
+def group_record(kind: str, runs: list[dict], novel: list[dict], *, allow_mixed_code: bool = False) -> dict:
+    """The record of one group (module docstring): its runs' figures, its claims decided by the
+    rule; ``novel``: the novel-shape runs of its seeds that have them (``benchmarks.unseen_classes``)."""
+    code = code_check(kind, runs, allow_mixed_code)
     grasps = all(r["good"] for r in runs)
-    head = ("| seed | recipe | " + " | ".join(f"{name} full / occ" for name in METHODS.values())
+    claims = miou_claims(runs, HELDOUT) + (grasp_claims(runs) if grasps else []) + (
+        miou_claims(novel, NOVEL) if novel else [])
+    family = decide(claims, kind)
+    return {"kind": kind, **set_figures(runs), "code": code,
+            "good_means": {s: mean_sd([r["good"][s] for r in runs]) for s in GRASPS} if grasps else None,
+            "novel": set_figures(novel) if novel else None, "claims": claims, "family": family}
+
+
+def table(figures: dict) -> str:
+    """The markdown table of a set's runs (``set_figures``, or a group record) with a mean +- sd
+    row: the recipe and code columns where the runs record them, Good grasps where given."""
+    runs, grasps = figures["runs"], figures.get("good_means")
+    provenance = "recipe" in runs[0]
+    head = ("| seed | " + ("recipe | code | " if provenance else "")
+            + " | ".join(f"{name} full / occ" for name in METHODS.values())
             + (" | Good: " + " / ".join(GRASPS.values()) if grasps else "") + " |")
-    rows = [head, "|" + "---|" * (len(METHODS) + 2 + grasps)]
+    rows = [head, "|" + "---|" * (len(METHODS) + 1 + 2 * provenance + bool(grasps))]
     for r in runs:
-        cells = [f"{r['miou'][m]['miou_full']:.1f} / {r['miou'][m]['miou_occ']:.1f}" for m in METHODS]
+        cells = [f"{figure(r['miou'][m]['miou_full'])} / {figure(r['miou'][m]['miou_occ'])}" for m in METHODS]
         if grasps:
             cells.append(" / ".join(str(r["good"][s]) for s in GRASPS))
-        rows.append(f"| {r['seed']} | {r['recipe']} | " + " | ".join(cells) + " |")
+        rows.append(f"| {r['seed']} | " + (f"{r['recipe']} | {code_cell(r['code'])} | " if provenance else "")
+                    + " | ".join(cells) + " |")
     cells = []
     for m in METHODS:
-        (f, fs), (o, os_) = (mean_sd([r["miou"][m][k] for r in runs]) for k in METRICS)
-        cells.append(f"{f:.1f} +- {fs:.1f} / {o:.1f} +- {os_:.1f}")
+        (f, fs), (o, os_) = (figures["means"][m][k] for k in METRICS)
+        cells.append(f"{figure(f)} +- {figure(fs)} / {figure(o)} +- {figure(os_)}")
     if grasps:
-        cells.append(" / ".join(f"{mean_sd([r['good'][s] for r in runs])[0]:.1f}" for s in GRASPS))
-    rows.append("| mean +- sd | | " + " | ".join(cells) + " |")
+        cells.append(" / ".join(f"{grasps[s][0]:.1f}" for s in GRASPS))
+    rows.append("| mean +- sd | " + ("| | " if provenance else "") + " | ".join(cells) + " |")
     return "\n".join(rows)
 
 
-def main() -> None:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("runs", nargs="+", type=Path, help="finished `amodal demo --out` folders, one per seed")
-    parser.add_argument("--lacnet", default="lacnet", metavar="NAME",
-                        help="LAC-Net's reports are eval/NAME.json and grasp/NAME.json of each folder "
-                             "(default: lacnet, the demo's own)")
-    args = parser.parse_args()
-    runs = [read_run(folder, args.lacnet) for folder in args.runs]
-    trials = sorted({n for r in runs for n in r["trials"]})
-    print(f"{len(runs)} demo runs; held-out mIoU full / occ (percent), Good grasps of {', '.join(map(str, trials))}")
-    for heading, group in groups(runs):
-        print(f"\n### {heading}\n")
-        print(table(group))
-        print()
-        print("\n".join(verdicts(group) + grasp_tests(group)) if len(group) > 1 else
-              "(one seed: no test over seeds)")
-
-if __name__ == "__main__":
-    main()
+def code_cell(code: dict | None) -> str:
+    """A code record in a table cell: the source digest's first 12 hex digits and the commit's
+    (``+ changes`` for a dirty checkout), or ``code not recorded``."""
+    if code is None:
+        return "code not recorded"
+    commit = (code["commit"] or "")[:12] or "no git checkout"
+    return f"source {code['source_digest'].removeprefix('sha256:')[:12]}, {commit}" + (
+        " + changes" if code["dirty"] else "")

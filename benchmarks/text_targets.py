@@ -17,6 +17,7 @@ from __future__ import annotations
 
 import argparse
 import logging
+import sys
 from pathlib import Path
 
 import numpy as np
@@ -27,6 +28,7 @@ from amodal.demo.report_chain import names_target
 from amodal.evaluation.compare import paired, scenes_of, unit_sign_test
 from amodal.grasp import ReplayConfig
 from benchmarks.demo_seeds import report, seeded
+from manifests.errors import InputError
 
 SOURCES = (CHAIN, DETECTED_VISIBLE)
 HIDDEN = 0.25  # occluded rate from which a target counts as hidden
@@ -39,7 +41,7 @@ def replays(folder: Path) -> dict[str, list[dict]]:
     seed = report(folder, "run", "config.json")["seed"]
     for path in (folder / "run/checkpoint.pt", found):
         if not path.is_file():
-            raise SystemExit(f"{path}: missing; is {folder} a finished `amodal demo --out` folder?")
+            raise InputError(f"{path}: missing; is {folder} a finished `amodal demo --out` folder?")
     jobs = detected_jobs(ReplayConfig(target="each", scene="multi"), lacnet=folder / "run/checkpoint.pt",
                          segmenter=segmenter, found=found)
     reports = replay_jobs(folder / "grasp", folder / "data/heldout",
@@ -76,20 +78,25 @@ def table(runs: list[tuple[str, dict[str, list[dict]]]], scenes: dict | None = N
     return "\n".join(rows)
 
 
-def main(argv: list[str] | None = None) -> None:
+def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("runs", nargs="+", type=Path, help="finished `amodal demo --out` folders, one per seed")
     args = parser.parse_args(argv)
     logging.basicConfig(level=logging.INFO, format="%(message)s")
-    runs = [(str(folder), replays(folder)) for folder in args.runs]
-    scenes = {}
-    for folder in args.runs:
-        scenes |= seeded(report(folder, "run", "config.json")["seed"], scenes_of(folder / "data/heldout"))
+    try:
+        runs = [(str(folder), replays(folder)) for folder in args.runs]
+        scenes = {}
+        for folder in args.runs:
+            scenes |= seeded(report(folder, "run", "config.json")["seed"], scenes_of(folder / "data/heldout"))
+    except InputError as exc:
+        print(f"text_targets: error: {exc}", file=sys.stderr)
+        return 2
     print("Text-target grasps on every held-out target: segmenter -> LAC-Net amodal centre (chain) vs "
           "segmenter -> visible centre")
     print()
     print(table(runs, scenes))
+    return 0
 
 
 if __name__ == "__main__":
-    main()
+    sys.exit(main())

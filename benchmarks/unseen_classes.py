@@ -1,33 +1,41 @@
-"""LAC-Net on object classes that no training scene has, against both baselines: the held-out
-scenes of the demo hold unseen *instances* of the 14 paper classes (meshes no training scene
-has); this set holds objects of four other kinds, PyBullet's duck, teddy bear, mug and random
-blobs, buried as the demo's held-out scenes are.
+"""LAC-Net on shapes no training scene has, against both baselines: the held-out scenes of the demo
+hold unseen *instances* of its 14 training classes (the ``paper`` group, ``datagen.shapes.CLASSES``:
+meshes no training scene has, of classes it has); this set holds objects of none of those classes,
+PyBullet's duck and teddy bear (one mesh each) and its random blobs (a thousand meshes), buried as
+the demo's held-out scenes are. PyBullet's mug is not among them: mug and cup are training classes.
 
-    python -m benchmarks.unseen_classes demo-0 demo-10 demo-20 [--scenes 48]
+    python -m benchmarks.unseen_classes demo-0 demo-1 [--scenes 48]
 
-For each finished ``amodal demo`` folder it generates ``DEMO/data/novel`` (``--scenes`` scenes
-of the demo's plan, two views each, seed S + 7, classes ``NOVEL_CLASSES``; made once), evaluates
-the visible mask, its convex hull and the demo's LAC-Net checkpoint on it
-(``DEMO/eval/novel-*.json``, reused while they record the same inputs) and prints held-out mIoU
-full / occ per seed, with the verdicts of ``benchmarks.demo_seeds`` over the seeds (the one-sided
-paired t-test over seeds, and the lead's interval resampling scenes).
+For each finished ``amodal demo`` folder it generates ``DEMO/data/novel`` (``--scenes`` scenes of
+the demo's plan, two views each, seed S + 7, classes ``NOVEL_CLASSES``; made once), evaluates the
+visible mask, its convex hull and the demo's LAC-Net checkpoint on it (``DEMO/eval/novel-*.json``,
+reused while they record the same inputs) and prints held-out mIoU full / occ per seed and the
+set's census: per class the meshes, the objects (each counted once per scene, however many views
+show it) and the scenes that hold one. The claims over seeds are decided on the results page
+(``python -m benchmarks.results``), with the held-out claims of the same seeds as one family.
 """
 from __future__ import annotations
 
 import argparse
 import logging
+import sys
 from pathlib import Path
 
-from amodal.demo.job import JOB_NAME, recipe_hash
+import manifests
+from amodal.commands.options import positive_int
+from amodal.demo.job import JOB_NAME
 from amodal.demo.plan import DemoPlan
 from amodal.demo.stages import generate
 from amodal.evaluation import evaluate
 from amodal.evaluation.compare import scenes_of
 from amodal.evaluation.reuse import cached, made_from
 from amodal.predictors import resolve
-from benchmarks.demo_seeds import METHODS, METRICS, report, seeded, table, verdicts
+from benchmarks.demo_seeds import METHODS, METRICS, report, seeded, set_figures, table
+from manifests.errors import InputError
 
-NOVEL_CLASSES = ("duck", "teddy", "pybullet_mug", "blob")
+NOVEL_CLASSES = ("duck", "teddy", "blob")
+NOVEL_SET = "shapes no training scene has"
+NOVEL_KINDS = "PyBullet's duck and teddy bear (one mesh each) and its random blobs (a thousand meshes)"
 SEED_OFFSET = 7  # the novel set's scenes: a seed of its own beside the demo's S, S + 1, S + 2
 
 
@@ -38,7 +46,7 @@ def demo_plan(folder: Path) -> DemoPlan:
 
 
 def make_novel(folder: Path, scenes: int) -> None:
-    """Generate and evaluate the novel-class set of ``folder`` (module docstring); each part made
+    """Generate and evaluate the novel-shape set of ``folder`` (module docstring); each part made
     once, reports reused while they record the same inputs."""
     seed = report(folder, JOB_NAME)["seed"]
     novel = generate(folder / "data/novel", demo_plan(folder), seed=seed + SEED_OFFSET, scenes=scenes,
@@ -49,38 +57,98 @@ def make_novel(folder: Path, scenes: int) -> None:
                lambda p, n=name: evaluate(novel, p, name=n))
 
 
+def census(dataset: Path) -> dict:
+    """``{"scenes": n, "classes": {class: {"objects": n, "meshes": [mesh id], "scenes": n}}}`` of a
+    generated set: an object is a scene object of the provenance (``meta["instance_objects"]``),
+    counted once however many views show it."""
+    objects, scenes = {}, set()
+    with manifests.opened(dataset) as ds:
+        for sample in ds:
+            placed = sample.meta["scene"]["objects"]
+            scenes.add(sample.scene)
+            for category, index in zip(sample.categories, sample.meta["instance_objects"]):
+                objects[(sample.scene, index)] = (category, placed[index]["mesh_id"])
+    classes = {}
+    for (scene, _), (category, mesh) in sorted(objects.items()):
+        entry = classes.setdefault(category, {"objects": 0, "meshes": set(), "scenes": set()})
+        entry["objects"] += 1
+        entry["meshes"].add(mesh)
+        entry["scenes"].add(scene)
+    return {"scenes": len(scenes), "classes": {c: {"objects": e["objects"], "meshes": sorted(e["meshes"]),
+                                                   "scenes": len(e["scenes"])} for c, e in sorted(classes.items())}}
+
+
 def novel_run(folder: Path) -> dict:
-    """The novel-class reports of ``folder`` (made by :func:`make_novel`) as a run of
-    ``benchmarks.demo_seeds`` (``miou``, ``instances``, ``heldout_scenes``; no grasps)."""
-    job = report(folder, JOB_NAME)
-    seed = job["seed"]
-    evals = {m: report(folder, "eval", f"novel-{m}.json") for m in METHODS}
+    """The novel-shape reports of ``folder`` (made by :func:`make_novel`) as a run of
+    ``benchmarks.demo_seeds`` (``seed``, ``miou``, ``instances``, ``heldout_scenes``; no grasps),
+    with the set's :func:`census`; InputError for a set holding a class not of ``NOVEL_CLASSES``."""
+    seed = report(folder, JOB_NAME)["seed"]
     novel = folder / "data/novel"
-    return {"seed": seed, "recipe": recipe_hash(job), "good": {}, "trials": [], "rows": {},
+    counts = census(novel)
+    other = sorted(set(counts["classes"]) - set(NOVEL_CLASSES))
+    if other:
+        raise InputError(f"{novel}: holds {', '.join(other)}, not of the set's classes ({', '.join(NOVEL_CLASSES)}); "
+                         f"delete it and {folder}/eval/novel-*.json, and make it again with "
+                         "python -m benchmarks.unseen_classes")
+    evals = {m: report(folder, "eval", f"novel-{m}.json") for m in METHODS}
+    return {"seed": seed, "good": {}, "census": counts,
             "miou": {m: {k: evals[m]["instance"][k] for k in METRICS} for m in METHODS},
             "instances": {m: [{**r, "key": (seed, r["key"])} for r in evals[m]["per_instance"]] for m in METHODS},
-            "heldout_scenes": seeded(seed, scenes_of(novel)), "grasp_scenes": {},
-            "classes": report(novel, "manifest.json")["stats"]["categories"]}
+            "heldout_scenes": seeded(seed, scenes_of(novel))}
 
 
-def main(argv: list[str] | None = None) -> None:
+def pooled_census(runs: list[dict]) -> dict:
+    """The :func:`census` of several seeds' sets together: objects and scenes summed, meshes counted
+    once (``{"scenes": n, "objects": n, "classes": {class: {"objects", "meshes", "scenes"}}}``, counts)."""
+    classes = {}
+    for c in NOVEL_CLASSES:
+        entries = [r["census"]["classes"][c] for r in runs if c in r["census"]["classes"]]
+        classes[c] = {"objects": sum(e["objects"] for e in entries), "scenes": sum(e["scenes"] for e in entries),
+                      "meshes": len({m for e in entries for m in e["meshes"]})}
+    return {"scenes": sum(r["census"]["scenes"] for r in runs),
+            "objects": sum(e["objects"] for e in classes.values()), "classes": classes}
+
+
+def by_class(counts: dict) -> list[tuple[str, dict]]:
+    """The census's ``(class, counts)`` in ``NOVEL_CLASSES`` order (a record read back has its keys sorted)."""
+    classes = counts["classes"]
+    return [(c, classes[c]) for c in sorted(classes, key=lambda c: (c not in NOVEL_CLASSES, NOVEL_CLASSES.index(c)
+                                                                   if c in NOVEL_CLASSES else 0, c))]
+
+
+def census_line(counts: dict) -> str:
+    """The pooled census in words: per class its meshes, objects and scenes, and the set's scenes."""
+    return "; ".join(f"{c}: {counted(e['meshes'], 'mesh', 'meshes')}, {counted(e['objects'], 'object')} in "
+                     f"{counted(e['scenes'], 'scene')}" for c, e in by_class(counts)) + (
+        f" ({counted(counts['scenes'], 'scene')} in all)")
+
+
+def counted(n: int, one: str, many: str | None = None) -> str:
+    """``n`` and the word for one or many of them ("1 mesh", "3 meshes")."""
+    return f"{n} {one if n == 1 else many or one + 's'}"
+
+
+def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("runs", nargs="+", type=Path, help="finished `amodal demo --out` folders, one per seed")
-    parser.add_argument("--scenes", type=int, default=48,
-                        help="novel-class scenes per demo folder (default 48, as many as the held-out set)")
+    parser.add_argument("--scenes", type=positive_int, default=48,
+                        help="novel-shape scenes per demo folder (default 48, as many as the held-out set)")
     args = parser.parse_args(argv)
     logging.basicConfig(level=logging.INFO, format="%(message)s")
-    for folder in args.runs:
-        make_novel(folder, args.scenes)
-    runs = [novel_run(folder) for folder in args.runs]
-    classes = {c: sum(r["classes"].get(c, 0) for r in runs) for c in NOVEL_CLASSES}
-    print(f"Novel classes ({', '.join(f'{c} {n}' for c, n in classes.items())} instances): held-out mIoU full / occ")
+    try:
+        for folder in args.runs:
+            make_novel(folder, args.scenes)
+        runs = [novel_run(folder) for folder in args.runs]
+    except InputError as exc:
+        print(f"unseen_classes: error: {exc}", file=sys.stderr)
+        return 2
+    print(f"The {NOVEL_SET}: {census_line(pooled_census(runs))}; held-out mIoU full / occ")
     print()
-    print(table(runs))
-    if len(runs) > 1:
-        print()
-        print("\n".join(verdicts(runs)))
+    print(table(set_figures(runs)))
+    print()
+    print("The claims over seeds: python -m benchmarks.results (with the held-out claims of the same seeds)")
+    return 0
 
 
 if __name__ == "__main__":
-    main()
+    sys.exit(main())

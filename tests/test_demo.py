@@ -1,6 +1,6 @@
 """`amodal demo --quick` runs every stage on tiny data and writes the report; a rerun of the same
 job reuses it, another job into its folder is refused; a changed segmenter makes its detections
-recomputed; benchmarks.demo_seeds reads its folder and judges claims over seeds;
+recomputed; benchmarks.demo_seeds reads its folder and benchmarks.results makes the results page of it;
 benchmarks.text_targets replays every held-out target of it."""
 import json
 
@@ -11,7 +11,7 @@ from real_fixtures import toy_frames, write_panel
 from amodal.cli import main
 from amodal.demo.chain import detections_file
 from benchmarks import text_targets
-from benchmarks.demo_seeds import FROZEN_RECIPE, groups, read_run, table, verdicts
+from benchmarks.demo_seeds import GroupSplit, figure, read_run, set_figures, table
 
 
 @pytest.fixture(scope="module")
@@ -94,7 +94,7 @@ def test_the_seed_benchmarks_read_the_demo_folder(quick_demo, capsys):
     runs = [read_run(out)]
     assert runs[0]["miou"]["lacnet"]["miou_full"] == pytest.approx(
         json.loads((out / "eval/lacnet.json").read_text())["instance"]["miou_full"])
-    assert table(runs).splitlines()[-1].startswith("| mean +- sd | ")
+    assert table(set_figures(runs)).splitlines()[-1].startswith("| mean +- sd | ")
     # another method's reports in the same folder stand in for LAC-Net's with --lacnet NAME
     assert main(["eval", str(out / "data/heldout"), "--method", "convex-hull",
                  "--out", str(out / "eval/other.json")]) == 0
@@ -109,38 +109,6 @@ def test_the_seed_benchmarks_read_the_demo_folder(quick_demo, capsys):
     first = json.loads((out / "grasp/target-chain.json").read_text())
     assert len(every["trials"]) > len(first["trials"]) and (out / "grasp/all-targets-detected-visible.json").exists()
     assert f"| {out} | {len(every['trials'])} | " in printed and "| pooled | " in printed
-
-
-def fake_run(seed: int, lacnet: float, hull: float, recipe: str = FROZEN_RECIPE) -> dict:
-    """A run as benchmarks.demo_seeds.read_run returns it: mIoU full and occ both set, 5 scenes of
-    two views with two instances each scoring those values."""
-    miou = {"visible": {"miou_full": 50.0, "miou_occ": 0.0}, "convex-hull": {"miou_full": hull, "miou_occ": hull},
-            "lacnet": {"miou_full": lacnet, "miou_occ": lacnet}}
-    keys = [(seed, f"s{k // 2}_v{k % 2}") for k in range(10)]
-    rows = {m: [{"key": key, "instance_id": i, "iou_full": v["miou_full"], "iou_occ": v["miou_occ"]}
-                for key in keys for i in (1, 2)] for m, v in miou.items()}
-    return {"seed": seed, "recipe": recipe, "miou": miou, "good": {}, "trials": [], "rows": {}, "instances": rows,
-            "heldout_scenes": {key: (seed, key[1][:2]) for key in keys}, "grasp_scenes": {}}
-
-
-def test_seed_claims_hold_when_the_one_sided_t_test_over_seeds_says_so():
-    steady = [fake_run(s, 76.0 + d, 76.0) for s, d in zip((0, 10, 20), (1.0, 2.0, 3.0))]
-    for line in verdicts(steady):      # mean 2, sd 1, n 3: t = 2 sqrt(3), p = (1 - t / sqrt(t^2 + 2)) / 2
-        assert "one-sided paired t-test over 3 seeds t = 3.46, p = 0.037: **holds**" in line
-        assert "interval +1.5 to +2.4 resampling 15 scenes" in line   # 5 scenes per seed, 4 instances each
-    noisy = [fake_run(s, 76.0 + d, 76.0) for s, d in zip((0, 10, 20), (-3.0, 1.0, 5.0))]
-    assert all("t = 0.43, p = 0.354: **not shown**" in line and "convex hull" in line for line in verdicts(noisy))
-    behind = [fake_run(s, 70.0, 76.0) for s in (0, 10, 20)]
-    assert all("lead -6.0" in line and "**not shown**" in line for line in verdicts(behind))
-
-
-def test_seeds_that_chose_options_are_reported_apart_from_the_confirmation_seeds():
-    runs = [fake_run(0, 78.0, 76.0), fake_run(811, 79.0, 76.0), fake_run(10, 77.0, 76.0)]
-    (choice, first), (confirm, second) = groups(runs)
-    assert [r["seed"] for r in first] == [0, 10] and [r["seed"] for r in second] == [811]
-    assert choice == "Seeds that chose options (0, 10)" and confirm.endswith(f"recipe {FROZEN_RECIPE} (811)")
-    with pytest.raises(SystemExit, match="not confirmation runs of the frozen recipe"):
-        groups(runs + [fake_run(823, 79.0, 76.0, recipe="0" * 12)])
 
 
 def target_trial(key: tuple, outcome: str, occluded: float, named: bool = True) -> dict:
@@ -174,20 +142,22 @@ def test_text_targets_pool_the_runs_and_count_the_hidden_named_targets():
 def test_the_novel_class_set_and_the_results_page_come_from_the_demo_folder(quick_demo, tmp_path, capsys):
     from benchmarks import results, unseen_classes
     out = quick_demo
-    before = results.page([out])
-    assert "## Seeds that chose options (0)" in before and "(one seed: no test over seeds)" in before
+    before = results.page(results.collect([out], GroupSplit(choice_seeds=(0,))))
+    assert "## Seeds that chose the recipe (0)" in before and "**one seed: no test over seeds**" in before
     assert "Not measured for these seeds: `python -m benchmarks.unseen_classes" in before
-    assert table([read_run(out)]) in before and f"recipe confirmed here is `{FROZEN_RECIPE}`" in before
+    assert f"The runs are of recipe `{read_run(out)['recipe']}`" in before
     stages = json.loads((out / "stages.json").read_text())
     assert f"| 0 | {' | '.join(f'{stages[n]:.1f}' for n in sorted(stages))} | {sum(stages.values()):.1f} |" in before
-    unseen_classes.main([str(out), "--scenes", "1"])
+    assert unseen_classes.main([str(out), "--scenes", "1"]) == 0
     printed = capsys.readouterr().out
     novel = json.loads((out / "data/novel/manifest.json").read_text())
     assert set(novel["stats"]["categories"]) <= set(unseen_classes.NOVEL_CLASSES)
     lacnet = json.loads((out / "eval/novel-lacnet.json").read_text())["instance"]
-    assert f"/ {lacnet['miou_occ']:.1f} |" in printed and "Novel classes (" in printed
-    page = tmp_path / "RESULTS.md"
-    results.main([str(out), "--out", str(page)])
+    assert f"/ {figure(lacnet['miou_occ'])} |" in printed and "The shapes no training scene has: " in printed
+    page, readme = tmp_path / "RESULTS.md", tmp_path / "README.md"
+    readme.write_text(f"{results.RESULTS_BEGIN}\n{results.RESULTS_END}\n")
+    assert results.main(["--choice-seeds", "0", str(out), "--json", str(tmp_path / "results.json"),
+                         "--out", str(page), "--readme", str(readme)]) == 0
     text = page.read_text()
-    assert "### Object classes no training scene has" in text and f"{lacnet['miou_full']:.1f}" in text
+    assert "### The shapes no training scene has" in text and f"{lacnet['miou_full']:.1f}" in text
     assert text.count("## ") >= 4 and "Not measured" not in text

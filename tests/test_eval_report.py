@@ -111,7 +111,7 @@ def test_instance_order_changes_no_number(tmp_path, method):
     reports = [evaluate(str(write_manifest(tmp_path / name, {"t": group})), BASELINES[method])
                for name, group in (("a", samples), ("b", [permuted(s, k) for k, s in enumerate(samples)]))]
     for report in reports:
-        del report["settings"]["manifest"], report["settings"]["manifest_sha256"]
+        del report["settings"]["manifest"], report["settings"]["manifest_sha256"], report["settings"]["code"]
     first, second = (dict(leaves(r)) for r in reports)
     assert first.keys() == second.keys()
     assert all(first[k] == (second[k] if not isinstance(second[k], float) else pytest.approx(second[k]))

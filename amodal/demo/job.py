@@ -1,11 +1,13 @@
 """What a demo folder is: the one job it holds, and the minutes each of its stages took.
 
 ``<out>/demo.json`` records the job (seed, plan, quick or not, package version, the ``cpu-small``
-presets of LAC-Net and of the segmenter, the prediction options); a demo run into a folder that
-records another job is an input error naming the folder and the fields that differ, and a run of
-the same job resumes. The *recipe* is the job less its seed: the record's fields that decide how
-models are made and used; :func:`recipe_hash` names it, so that results of different seeds can
-be told to come from the same recipe (or not).
+presets of LAC-Net and of the segmenter, the prediction options, and under ``code`` the code it
+runs on, :func:`amodal.code_record.code_record`); a demo run into a folder that records another job
+is an input error naming the folder and the fields that differ, and a run of the same job on the
+same code resumes (a cut-off demo is run again whole when the code changed). The *recipe* is the
+job less its seed and code: the record's fields that decide how models are made and used;
+:func:`recipe_hash` names it, so that results of different seeds can be told to come from the
+same recipe (or not).
 ``<out>/stages.json`` holds ``{stage heading: minutes}``, the minutes spent in each stage summed
 over every run of the job, so that a resumed demo's report still shows what each stage cost.
 """
@@ -23,6 +25,7 @@ from dataclasses import asdict
 from pathlib import Path
 from typing import Any
 
+from amodal.code_record import code_record
 from manifests import atomic
 from manifests.errors import InputError
 
@@ -46,12 +49,13 @@ def prediction_options() -> dict:
 
 
 def job_record(*, seed: int, quick: bool, plan: Any, chain_plan: Any, version: str) -> dict:
-    """The identity of a demo job: everything that changes what it writes."""
+    """The identity of a demo job: everything that changes what it writes, and the code it runs on."""
     from amodal.segment.presets import get_preset as segmenter_preset
     from lacnet.presets import get_preset as lacnet_preset
     return {"seed": seed, "quick": quick, "plan": asdict(plan), "chain_plan": asdict(chain_plan),
             "version": version, "lacnet_preset": asdict(lacnet_preset("cpu-small")),
-            "segmenter_preset": asdict(segmenter_preset("cpu-small")), "prediction": prediction_options()}
+            "segmenter_preset": asdict(segmenter_preset("cpu-small")), "prediction": prediction_options(),
+            "code": code_record()}
 
 
 def recipe_hash(record: dict) -> str:
@@ -78,7 +82,9 @@ def differences(old: dict, new: dict) -> list[str]:
 
 def claim(out: Path, record: dict) -> None:
     """Make ``out`` the folder of the job ``record``: write ``demo.json`` into a new or empty
-    folder, accept one that records the same job, refuse any other (InputError)."""
+    folder, accept one that records the same job on the same code, refuse any other (InputError;
+    a folder begun on other code, or on code not recorded, is refused too: its stages' results
+    would mix two versions of the code)."""
     path = out / JOB_NAME
     # JSON round trip: tuples in the record compare equal to the lists read back
     record = json.loads(json.dumps(record))
@@ -89,8 +95,11 @@ def claim(out: Path, record: dict) -> None:
             raise InputError(f"{path}: unreadable demo record ({exc}); use another --out") from None
         changed = differences(old, record)
         if changed:
-            raise InputError(f"{out}: holds a different demo job ({'; '.join(changed)}); "
-                             "use another --out or delete that folder")
+            began = "on other code" if "code" in old else "before demos recorded their code"
+            todo = ("use another --out or delete that folder" if old.get("code") == record.get("code") else
+                    f"it was begun {began}, and a demo is never resumed on changed code: run it again whole, "
+                    "into another --out or after deleting that folder")
+            raise InputError(f"{out}: holds a different demo job ({'; '.join(changed)}); {todo}")
         return
     if out.exists() and not out.is_dir():
         raise InputError(f"{out}: not a folder")

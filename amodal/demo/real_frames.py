@@ -15,7 +15,8 @@ Report (a JSON-ready dict, scores in percent, ``null`` where there was nothing t
 - ``settings``: ``panel`` (path) and ``panel_sha256`` (:func:`panel_digest`), ``frames``,
   ``objects`` (labelled), ``labels`` (how the labels were made, as the panel's README.md says),
   ``segmenter`` and ``lacnet`` (checkpoint paths and sha256), ``iou_threshold``, ``occlusion`` (the paste
-  settings) and ``occluded`` (its images and instances);
+  settings), ``occluded`` (its images and instances) and ``code`` (the code the report ran on:
+  :mod:`amodal.code_record`);
 - ``segmenter``: ``frames``, one row per frame (``key``, ``labels``, ``detections``, ``hits``,
   ``recall``, ``precision``: Hungarian on visible IoU, a hit at IoU >= 0.5, and ``f75``, the
   project's F@.75 of ``amodal.evaluation.metrics.match_prf``), and ``panel``: the counts summed,
@@ -32,6 +33,7 @@ from pathlib import Path
 import numpy as np
 
 import manifests
+from amodal.code_record import code_record, files_digest
 from amodal.evaluation.baselines import honest_baselines
 from amodal.evaluation.detections import VisibleSource
 from amodal.evaluation.metrics import match_prf
@@ -141,11 +143,7 @@ def demo_panel_report(demo: Path, panel: Path) -> dict:
 def panel_digest(panel: Path) -> str:
     """sha256 over the names and contents of the panel folder's files: a report made from the
     same frames, labels and intrinsics records the same digest."""
-    import hashlib
-    digest = hashlib.sha256()
-    for path in sorted(p for p in Path(panel).iterdir() if p.is_file()):
-        digest.update(path.name.encode() + b"\0" + sha256_file(path).encode())
-    return digest.hexdigest()
+    return files_digest(Path(panel), sorted(p.name for p in Path(panel).iterdir() if p.is_file()))
 
 
 def panel_report(demo: str | Path, panel: str | Path, work: str | Path, *, device: str = "cpu") -> dict:
@@ -168,5 +166,6 @@ def panel_report(demo: str | Path, panel: str | Path, work: str | Path, *, devic
                     "segmenter": str(segmenter_path), "segmenter_sha256": sha256_file(segmenter_path),
                     "lacnet": str(lacnet_path), "lacnet_sha256": sha256_file(lacnet_path),
                     "iou_threshold": IOU_THRESHOLD, "occlusion": {**OCCLUSION, "cover": list(OCCLUSION["cover"])},
-                    "occluded": {"images": len(versions), "instances": stats.get("num_instances", 0)}}
+                    "occluded": {"images": len(versions), "instances": stats.get("num_instances", 0)},
+                    "code": code_record()}
     return {"settings": settings, "segmenter": segmenter, "amodal": amodal}

@@ -179,14 +179,15 @@ def write_report(out: Path, *, plan, quick: bool, seed: int, minutes: dict[str, 
     (the index of the held-out scenes' site) and the raw-frame ``chain``'s section
     (:func:`amodal.demo.chain.run_chain`) and the ``real`` frames' section
     (:func:`amodal.demo.real_frames.panel_report`) when given; returns the markdown report's path. The
-    Settings section shows the ``plan``, the ``seed``, the recipe of the folder's job record, this
-    host and the ``minutes`` of each stage."""
+    Settings section shows the ``plan``, the ``seed``, the recipe and the code of the folder's job
+    record, this host and the ``minutes`` of each stage."""
     from amodal.demo.job import JOB_NAME, host_settings, recipe_hash
     from amodal.demo.report_chain import chain_section
     from amodal.demo.report_html import write_html
     from amodal.demo.report_real import real_section
     from amodal.evaluation import render_markdown as eval_markdown
     from amodal.grasp.runner import render_markdown as grasp_markdown
+    job = json.loads((out / JOB_NAME).read_text())
     figures = out / "figures"
     overlay_figure(heldout, checkpoint, figures / "samples.png")
     loss_figure(checkpoint.parent / "metrics.jsonl", figures / "loss.png")
@@ -195,10 +196,10 @@ def write_report(out: Path, *, plan, quick: bool, seed: int, minutes: dict[str, 
     heldout_scenes = scenes_of(heldout)
     lines = [f"# amodal demo{' (--quick)' if quick else ''}", "",
              "## Settings", "", plan_table(plan),
-             run_table(seed, recipe_hash(json.loads((out / JOB_NAME).read_text())), host_settings(), minutes),
+             run_table(seed, recipe_hash(job), job.get("code"), host_settings(), minutes),
              "## Held-out evaluation (ground-truth visible masks)", "", eval_table(evals),
              *(["Seen and unseen object instances of the training classes (unseen: meshes no training scene has; "
-               "classes no training scene has: python -m benchmarks.unseen_classes):", "", pools]
+               "shapes no training scene has: python -m benchmarks.unseen_classes):", "", pools]
                if pools else []),
              "## Grasp replay (single-object foam scenes)", "", grasp_table(grasps),
              "## The paper's claims at this scale", "",

@@ -29,14 +29,27 @@ def plan_table(plan) -> str:
     return "\n".join(lines) + "\n"
 
 
-def run_table(seed: int, recipe: str, host: dict, minutes: dict[str, float]) -> str:
-    """The run's seed, recipe hash (``amodal.demo.job.recipe_hash``), host
-    (``amodal.demo.job.host_settings``) and minutes per stage, as a two-column table."""
+def run_table(seed: int, recipe: str, code: dict | None, host: dict, minutes: dict[str, float]) -> str:
+    """The run's seed, recipe hash (``amodal.demo.job.recipe_hash``), the code its job record
+    names (:func:`code_rows`), host (``amodal.demo.job.host_settings``) and minutes per stage, as a
+    two-column table."""
     lines = ["| run | value |", "|---|---|", f"| seed | {seed} |", f"| recipe | {recipe} |",
+             *(f"| {label} | {value} |" for label, value in code_rows(code)),
              *(f"| {key.replace('_', ' ')} | {value} |" for key, value in host.items()),
              *(f"| minutes, stage {stage.strip('[]')} | {value:.1f} |" for stage, value in minutes.items()),
              f"| minutes, all stages | {sum(minutes.values()):.1f} |"]
     return "\n".join(lines) + "\n"
+
+
+def code_rows(code: dict | None) -> list[tuple[str, str]]:
+    """(label, value) rows of a code record (``amodal.code_record``): the commit (``+ uncommitted
+    changes`` when the checkout was dirty), the source digest's first 12 hex digits and numpy's
+    version; one ``code not recorded`` row for a record made before there was one (None)."""
+    if code is None:
+        return [("code", "code not recorded")]
+    commit = code["commit"] or "not a git checkout"
+    return [("code commit", commit + (" + uncommitted changes" if code["dirty"] else "")),
+            ("source digest", code["source_digest"].removeprefix("sha256:")[:12]), ("numpy", code["numpy"])]
 
 
 def pct(value: float | None) -> str:

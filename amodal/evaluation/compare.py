@@ -1,6 +1,6 @@
 """Paired comparisons of two methods scored on the same items, for claims that carry their
-uncertainty: a bootstrap interval of a mean difference, an exact sign test, and a one-sided
-t-test over seeds.
+uncertainty: a bootstrap interval of a mean difference, an exact sign test, a one-sided t-test
+over seeds, and Holm's correction of the p-values of a family of claims.
 
 Pairs are the rows two reports both have, matched by (image ``key``, ``instance_id``). Rows are
 not independent: the images of one scene (the generator's views of it) share objects, foam and
@@ -13,7 +13,7 @@ same on every run.
 from __future__ import annotations
 
 import math
-from collections.abc import Hashable, Mapping
+from collections.abc import Hashable, Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -122,3 +122,14 @@ def paired_t_test(leads: list[float]) -> tuple[float, float]:
         return (math.inf if x.mean() > 0 else -math.inf), (0.0 if x.mean() > 0 else 1.0)
     t = float(x.mean() / (sd / math.sqrt(len(x))))
     return t, float(stats.t.sf(t, len(x) - 1))
+
+
+def holm(p_values: Sequence[float]) -> list[float]:
+    """Holm's step-down adjusted p-values of one family of tests, in the order given: the k-th
+    smallest of m p-values times m - k + 1, kept from falling below any smaller one's, at most 1.
+    Claims supported at adjusted p < alpha keep the chance of any false one in the family <= alpha."""
+    adjusted, running = [0.0] * len(p_values), 0.0
+    for rank, i in enumerate(sorted(range(len(p_values)), key=lambda i: p_values[i])):
+        running = max(running, min(1.0, (len(p_values) - rank) * float(p_values[i])))
+        adjusted[i] = running
+    return adjusted

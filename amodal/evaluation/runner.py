@@ -13,8 +13,8 @@ Report (a JSON-ready dict; every score in percent, ``null`` where nothing was th
   visible source (and the file's sha256, or what the segmenter records of itself), image/instance
   counts, ``invisible_gt`` (the ground-truth hidden parts: the source's own occlusion masks where
   it has them, as OSD-amodal, else amodal minus visible) and ``invisible_from`` (how predicted
-  hidden parts are made); ``detections``: detected masks, matched, missed instances, false
-  detections;
+  hidden parts are made), ``code`` (the code the evaluation ran on: :mod:`amodal.code_record`);
+  ``detections``: detected masks, matched, missed instances, false detections;
 - ``instance``: mIoU full / occ over all instances (C2F-Seg / LAC-Net); ``by_occlusion``: the
   same per ground-truth occluded-rate bucket (0-25, 25-50, 50-75, 75-100 %); ``by_class``: per
   category name; ``by_pool``: per object-instance pool, ``seen`` and ``unseen`` (instances the
@@ -37,6 +37,7 @@ from pathlib import Path
 import numpy as np
 
 import manifests
+from amodal.code_record import code_record
 from amodal.evaluation import mask_stack, metrics
 from amodal.evaluation.detections import (
     VISIBLE_GT,
@@ -236,7 +237,7 @@ def evaluate(dataset: manifests.Dataset | str | Path, predictor: Predictor, *,
         "visible_sha256": None if opened_file is None else sha256_file(opened_file.path),
         "visible_source": predictor_record(source), "invisible_gt": invisible_gt(per_image),
         "invisible_from": INVISIBLE_FROM,
-        "images": len(per_image), "instances": len(categories),
+        "images": len(per_image), "instances": len(categories), "code": code_record(),
     }
     log.info("evaluated %d images, %d instances", len(per_image), len(categories))
     return {"settings": settings, "detections": detections,

@@ -22,6 +22,7 @@ from pathlib import Path
 import numpy as np
 
 import manifests
+from amodal.code_record import code_record
 from amodal.evaluation.detections import (
     VISIBLE_GT,
     Detections,
@@ -116,7 +117,8 @@ def survey(dataset: manifests.Dataset | str | Path, predictor: Predictor, *, spl
            visible_name: str | None = None) -> dict:
     """Grasp points of the masks ``predictor`` gives for every instance of ``dataset`` (a Dataset,
     or a manifest path read at ``split``), fed the masks of ``visible`` (reported as
-    ``visible_name``); the report (settings, per-class region table, points)."""
+    ``visible_name``); the report (settings, with the ``code`` it ran on (:mod:`amodal.code_record`),
+    per-class region table, points)."""
     records = []
     with manifests.opened(dataset, split) as ds:
         for i in progress(range(len(ds)), total=len(ds), desc="grasp points", unit="image"):
@@ -126,7 +128,8 @@ def survey(dataset: manifests.Dataset | str | Path, predictor: Predictor, *, spl
                         for k, d in enumerate(seen.rows)]
     settings = {"manifest": str(ds.path), "split": ds.split, "point": method, "images": len(ds),
                 "instances": len(records), "masks": name or predictor_name(predictor), "checkpoint": None,
-                "checkpoint_sha256": None, **predictor_record(predictor), **source_settings(visible, visible_name)}
+                "checkpoint_sha256": None, **predictor_record(predictor), **source_settings(visible, visible_name),
+                "code": code_record()}
     return {"settings": settings, "table": count_by_class(records, "region", SURVEY_REGIONS), "points": records}
 
 

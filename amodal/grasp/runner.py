@@ -57,6 +57,7 @@ import numpy as np
 import pybullet as pb
 
 import manifests
+from amodal.code_record import code_record
 from amodal.evaluation.detections import VisibleSource, ground_truth
 from amodal.evaluation.predictor import Predictor, predictor_name, predictor_record
 from amodal.grasp.arm_trial import GraspConfig, run_trial
@@ -189,8 +190,9 @@ def replay(dataset: manifests.Dataset | str | Path, predictor: Predictor, config
     """Run every selected trial of ``dataset`` (a Dataset, or a manifest path read at ``split``),
     grasping at the points of the masks ``predictor`` gives for the visible masks of ``visible``
     (the ground truth's by default; reported as ``visible_name``), at ``config.target`` when
-    given (module docstring); the report (settings, per-class table, trials), naming the masks
-    ``name`` (default: the predictor's own name)."""
+    given (module docstring); the report (settings, with the ``code`` it ran on
+    (:mod:`amodal.code_record`), per-class table, trials), naming the masks ``name`` (default: the
+    predictor's own name)."""
     config = config or ReplayConfig()
     if config.foam_physics not in FOAM_PHYSICS:
         raise ConfigError("foam_physics", config.foam_physics, f"expected one of {', '.join(FOAM_PHYSICS)}")
@@ -225,7 +227,7 @@ def replay(dataset: manifests.Dataset | str | Path, predictor: Predictor, config
                 "foam_physics": config.foam_physics,
                 "foam": asdict(config.foam) if config.foam_physics == "local" else None,
                 "grasp": asdict(config.grasp), "arm": asdict(config.arm),
-                "seconds_per_trial": float(np.mean(seconds)) if seconds else None}
+                "seconds_per_trial": float(np.mean(seconds)) if seconds else None, "code": code_record()}
     return {"settings": settings, "table": table, "trials": records}
 
 
