@@ -1,5 +1,7 @@
 """The Python snippets of docs/API.md, docs/ARCHITECTURE.md and of the README's first section run as written, in order,
-in an empty folder: documentation that cannot drift from the code."""
+in an empty folder, and the README shows the real `amodal --help`: documentation that cannot drift from
+the code."""
+import os
 import re
 import subprocess
 import sys
@@ -45,6 +47,15 @@ def test_the_readme_first_section_runs(tmp_path):
     done = run_as_one_script("\n".join(blocks), tmp_path)
     assert done.returncode == 0, done.stderr[-3000:]
     assert done.stdout.strip()
+
+
+def test_the_readme_shows_the_real_top_level_help():
+    readme = (ROOT / "README.md").read_text()
+    start = readme.index("$ amodal --help\n") + len("$ amodal --help\n")
+    shown = readme[start:readme.index("```", start)]
+    done = subprocess.run([sys.executable, "-m", "amodal", "--help"], capture_output=True, text=True,
+                          env={**os.environ, "COLUMNS": "80"})
+    assert done.returncode == 0 and shown == done.stdout
 
 
 def test_a_failing_snippet_fails_the_run(tmp_path):
