@@ -246,6 +246,16 @@ def raw_table(runs: list[dict]) -> str:
     return "\n".join(rows)
 
 
+SEGMENTER_HEAD = "segmenter hits / labels (recall) | hits / detections (precision) | F@.75"
+
+
+def segmenter_cells(real: dict) -> str:
+    """The cells of ``SEGMENTER_HEAD`` for one run's real-frames figures (:func:`real_figures`)."""
+    seg = real["segmenter"]
+    return (f"{seg['hits']} / {seg['labels']} ({seg['recall']:.1f} %) | {seg['hits']} / {seg['detections']} "
+            f"({seg['precision']:.1f} %) | {seg['f75']:.1f}")
+
+
 def real_section(runs: list[dict]) -> list[str]:
     """The real-frames subsection of a group: the panel, and per seed the segmenter on it and
     LAC-Net against both baselines on its occluded versions; figures that decide no claim."""
@@ -261,13 +271,11 @@ def real_section(runs: list[dict]) -> list[str]:
              f"{panel['occluded_instances']} instances of which {panel['occluded']} covered. {panel['labels']} "
              "The segmenter is matched to the labels at visible IoU >= 0.5; LAC-Net is fed the labels as visible "
              "masks. These figures decide no claim: a panel this size is for looking at.", "",
-             "| seed | segmenter hits / labels (recall) | hits / detections (precision) | F@.75 | "
-             + " | ".join(f"{name} full / occ" for name in METHODS.values()) + " |",
+             f"| seed | {SEGMENTER_HEAD} | " + " | ".join(f"{name} full / occ" for name in METHODS.values()) + " |",
              "|---|---|---|---|" + "---|" * len(METHODS)]
     for r in measured:
-        seg, amodal = r["real"]["segmenter"], r["real"]["amodal"]
-        lines.append(f"| {r['seed']} | {seg['hits']} / {seg['labels']} ({seg['recall']:.1f} %) | {seg['hits']} / "
-                     f"{seg['detections']} ({seg['precision']:.1f} %) | {seg['f75']:.1f} | "
+        amodal = r["real"]["amodal"]
+        lines.append(f"| {r['seed']} | {segmenter_cells(r['real'])} | "
                      + " | ".join(f"{amodal[m]['miou_full']:.1f} / {amodal[m]['miou_occ']:.1f}" for m in METHODS)
                      + " |")
     return lines + [""]
@@ -380,13 +388,12 @@ def real_block(record: dict) -> str:
             f"{panel['occluded_images']} occluded versions, {panel['occluded_instances']} instances of which "
             f"{panel['occluded']} covered; far too few to claim a figure from), recipe `{record['recipe']}`, with "
             "nothing but the demo's own training (no real frame, no pretrained weights):", "",
-            "| seed | segmenter hits / labels (recall) | hits / detections (precision) | F@.75 | LAC-Net mIoU "
-            "full / occ | visible mask full | convex hull occ |", "|---|---|---|---|---|---|---|"]
+            f"| seed | {SEGMENTER_HEAD} | LAC-Net mIoU full / occ | visible mask full | convex hull occ |",
+            "|---|---|---|---|---|---|---|"]
     for group, r in runs:
-        seg, amodal = r["real"]["segmenter"], r["real"]["amodal"]
+        amodal = r["real"]["amodal"]
         kind = "chose the recipe" if group["kind"] == CHOICE else "confirmation"
-        rows.append(f"| {r['seed']} ({kind}) | {seg['hits']} / {seg['labels']} ({seg['recall']:.1f} %) | "
-                    f"{seg['hits']} / {seg['detections']} ({seg['precision']:.1f} %) | {seg['f75']:.1f} | "
+        rows.append(f"| {r['seed']} ({kind}) | {segmenter_cells(r['real'])} | "
                     f"{amodal['lacnet']['miou_full']:.1f} / {amodal['lacnet']['miou_occ']:.1f} | "
                     f"{amodal['visible']['miou_full']:.1f} | {amodal['convex-hull']['miou_occ']:.1f} |")
     return "\n".join(rows + [""])

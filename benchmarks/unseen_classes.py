@@ -112,8 +112,8 @@ def pooled_census(runs: list[dict]) -> dict:
 def by_class(counts: dict) -> list[tuple[str, dict]]:
     """The census's ``(class, counts)`` in ``NOVEL_CLASSES`` order (a record read back has its keys sorted)."""
     classes = counts["classes"]
-    return [(c, classes[c]) for c in sorted(classes, key=lambda c: (c not in NOVEL_CLASSES, NOVEL_CLASSES.index(c)
-                                                                   if c in NOVEL_CLASSES else 0, c))]
+    order = [c for c in NOVEL_CLASSES if c in classes] + sorted(set(classes) - set(NOVEL_CLASSES))
+    return [(c, classes[c]) for c in order]
 
 
 def census_line(counts: dict) -> str:
