@@ -90,9 +90,9 @@ def depth_models(dataset: str) -> None:
 
 
 def plain(config: GenerateConfig) -> GenerateConfig:
-    """``config`` with the generator's earlier look: no room, plain objects, steep views, RGB as rendered."""
+    """``config`` with the generator's earlier look: no room, plain hued objects, steep views, RGB as rendered."""
     return replace(config, room=False, object_textures=0.0, materials=False, rgb_effects=False,
-                   elevation=(55.0, 90.0), distance=(0.5, 0.8), depth_noise="none")
+                   elevation=(55.0, 90.0), distance=(0.5, 0.8), depth_noise="none", neutral_objects=0.0)
 
 
 def looks(config: GenerateConfig, scenes: list[dict]) -> None:

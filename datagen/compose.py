@@ -5,9 +5,11 @@ views), so changing how one aspect is sampled never changes the others. Objects 
 class, asset, scale (per axis for parametric meshes, uniform for pybullet_data models; user models
 get their file's unit in metres (``--objects-scale``, drawing nothing), or under ``fit`` a uniform
 scale drawn so that their largest extent lies in ``FIT_EXTENT``), colour (parametric meshes and
-blobs; its basic colour name is recorded with it, :mod:`datagen.object_colours`), orientation and a spot over the drop
-area; :func:`datagen.physics.drop` stacks and drops them. Their looks, a procedural print texture
-multiplied by the colour and a material, are drawn from the looks stream (:func:`_looks`).
+blobs: a hue, or for the share ``neutral_objects`` of them white, grey or black, chosen from a stream
+of their own, :func:`_tone`; its basic colour name is recorded with it, :mod:`datagen.object_colours`),
+orientation and a spot over the drop area; :func:`datagen.physics.drop` stacks and drops them.
+Their looks, a procedural print texture multiplied by the colour and a material, are drawn from the
+looks stream (:func:`_looks`).
 """
 from __future__ import annotations
 
@@ -32,8 +34,12 @@ BIN_MARGIN = 0.03
 MIN_FOAM_DEPTH = 0.001
 METALLIC_SHARE = 0.15  # of objects with a material (SceneRanges.materials)
 # Children of a scene's SeedSequence: support, objects, foam, views (the first four, as before rooms),
-# room, object looks (textures, materials).
-STREAMS = 6
+# room, object looks (textures, materials), object tones (neutral or not). A child's numbers do not
+# depend on how many are spawned, so a stream added last leaves the others' draws as they were.
+STREAMS = 7
+# A near-neutral object colour (_tone): saturation and value ranges (white card, grey plastic, black
+# rubber; real tabletop objects are often these, the floor and walls of the room are too).
+NEUTRAL_SATURATION, NEUTRAL_VALUE = (0.0, 0.12), (0.1, 0.97)
 # A view's main light (_light): a window (low, daylight) or a ceiling lamp (high, warm to neutral);
 # elevations in degrees above the table, colour temperatures in kelvin; sun + sky irradiance per
 # REFERENCE_IRRADIANCE and the sun's share of it.
@@ -67,6 +73,7 @@ class SceneRanges:
     distance: tuple[float, float] = (0.45, 1.3)  # camera distance from the look-at point, metres
     camera: str = "d435"  # intrinsics: d435, kinect or "fx,fy,cx,cy" (datagen.cameras)
     objects_scale: str = "auto"  # user meshes' unit: auto, m, mm or fit (datagen.assets.OBJECT_SCALES)
+    neutral_objects: float = 0.35  # share of recoloured objects given a near-neutral colour (_tone)
 
 
 def _color(rng: np.random.Generator) -> list[float]:
@@ -93,7 +100,7 @@ def drop_area(setup: Setup) -> list[float]:
 
 
 def _objects(rng: np.random.Generator, ranges: SceneRanges, library: Library, setup: Setup,
-             looks: np.random.Generator) -> list[SceneObject]:
+             looks: np.random.Generator, tones: np.random.Generator) -> list[SceneObject]:
     x0, y0, x1, y1 = drop_area(setup)
     out = []
     for _ in range(int(rng.integers(ranges.objects[0], ranges.objects[1] + 1))):
@@ -110,6 +117,9 @@ def _objects(rng: np.random.Generator, ranges: SceneRanges, library: Library, se
             scale = [library.unit_scale(asset, ranges.objects_scale)] * 3
         q = rng.normal(size=4)
         color = _color(rng) if asset.recolor else None
+        neutral = _tone(tones, ranges.neutral_objects)
+        if color is not None and neutral is not None:
+            color = neutral
         texture, material = _looks(looks, ranges, asset.source == "parametric")
         out.append(SceneObject(mesh_id=asset.mesh_id, category=category, scale=[float(s) for s in scale],
                                color=color, color_name=None if color is None else colour_name(color),
@@ -118,6 +128,17 @@ def _objects(rng: np.random.Generator, ranges: SceneRanges, library: Library, se
                                orientation=list(q / np.linalg.norm(q)), mass=float(rng.uniform(0.1, 0.4)),
                                texture=texture, material=material))
     return out
+
+
+def _tone(rng: np.random.Generator, share: float) -> list[float] | None:
+    """A near-neutral RGBA colour for the share ``share`` of objects, else None; draws the same
+    numbers whatever it picks, so one object's tone never shifts another's."""
+    u, h, s, v = rng.random(4)
+    if u >= share:
+        return None
+    lo_s, hi_s = NEUTRAL_SATURATION
+    lo_v, hi_v = NEUTRAL_VALUE
+    return list(colorsys.hsv_to_rgb(h, lo_s + s * (hi_s - lo_s), lo_v + v * (hi_v - lo_v))) + [1.0]
 
 
 def _looks(rng: np.random.Generator, ranges: SceneRanges, textured: bool) -> tuple[str | None, dict | None]:
@@ -169,7 +190,7 @@ def _light(rng: np.random.Generator, sharp_probability: float) -> Light:
 
 def compose(seed: int, ranges: SceneRanges, library: Library) -> Scene:
     """A random scene (objects not yet dropped, foam not yet placed) from ``seed``."""
-    r_setup, r_objects, r_foam, r_views, r_room, r_looks = (
+    r_setup, r_objects, r_foam, r_views, r_room, r_looks, r_tones = (
         np.random.default_rng(s) for s in np.random.SeedSequence(seed).spawn(STREAMS))
     setup = _setup(r_setup, ranges.setup)
     if ranges.room:
@@ -178,5 +199,5 @@ def compose(seed: int, ranges: SceneRanges, library: Library) -> Scene:
     cameras = [sample_camera(r_views, drop_area(setup), setup.floor, ranges.width, ranges.height, views)
                for _ in range(ranges.views)]
     lights = [_light(r_views, ranges.sharp_probability) for _ in range(ranges.views)]
-    return Scene(setup=setup, objects=_objects(r_objects, ranges, library, setup, r_looks),
+    return Scene(setup=setup, objects=_objects(r_objects, ranges, library, setup, r_looks, r_tones),
                  foam=_foam(r_foam, ranges, setup), cameras=cameras, lights=lights)

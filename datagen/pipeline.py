@@ -112,6 +112,7 @@ class GenerateConfig:
     camera: str = "d435"
     objects_scale: str = "auto"  # user meshes' unit (datagen.assets.OBJECT_SCALES)
     rgb_effects: bool = True
+    neutral_objects: float = 0.35
 
     def validate(self) -> None:
         """Raise InputError for values no scene can be made with, or the renderer cannot render with."""
@@ -128,6 +129,7 @@ class GenerateConfig:
                   (self.min_visible_px >= 1, "min_visible_px", "need >= 1"),
                   (0 <= self.val_fraction <= 1, "val_fraction", "need 0..1"),
                   (0 <= self.object_textures <= 1, "object_textures", "need a share 0..1"),
+                  (0 <= self.neutral_objects <= 1, "neutral_objects", "need a share 0..1"),
                   (self.shard_scenes >= 1, "shard_scenes", "need >= 1"),
                   (self.renderer in RENDERERS, "renderer", f"use one of {', '.join(RENDERERS)}"),
                   (self.instances in POOLS, "instances", f"use one of {', '.join(POOLS)}"),
@@ -156,7 +158,7 @@ class GenerateConfig:
                            foam_placement=SETTLED if self.foam_settle else 1, instances=self.instances,
                            room=self.room, object_textures=self.object_textures, materials=self.materials,
                            elevation=tuple(self.elevation), distance=tuple(self.distance), camera=self.camera,
-                           objects_scale=self.objects_scale)
+                           objects_scale=self.objects_scale, neutral_objects=self.neutral_objects)
 
 
 def scene_seed(seed: int, index: int) -> int:

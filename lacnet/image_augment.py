@@ -42,6 +42,9 @@ Photometric (:func:`augment_rgbd`, :class:`ImageAugment`; masks untouched), in t
   pixel's grey, s ~ U(1 - S, 1 + S)), hue (shifted by U(-H, H) of a turn, in HSV), clipped to
   0..255 after each (torchvision's ColorJitter factors, in a fixed order; grey = ITU-R 601 luma,
   OpenCV's RGB2GRAY);
+  ``grey`` with probability ``grey`` the colour dropped: each pixel set to its grey in all three
+  channels (after the jitter, before blur and noise), so that a model cannot rest on hue and
+  saturation alone (white, grey and black objects are common in real scenes);
   ``blur`` Gaussian, sigma ~ U(0, ``blur``) px; ``rgb_noise`` + N(0, sigma) per pixel and channel,
   sigma ~ U(0, ``rgb_noise``) 8-bit levels.
 
@@ -62,12 +65,13 @@ import numpy as np
 
 from manifests.errors import ConfigError
 
-OPS = ("box", "scale", "warp", "depth_noise", "holes", "edge_holes", "colour", "blur", "rgb_noise")
+OPS = ("box", "scale", "warp", "depth_noise", "holes", "edge_holes", "colour", "blur", "rgb_noise", "grey")
 WARP_CELL = 48
 BLOB_AXES = (2.0, 12.0)
 EDGE_STEP, EDGE_BAND, EDGE_CELL = 0.02, 3, 8
 MIN_DEPTH = 1e-3
-LIMITS = {"brightness": 1.0, "contrast": 1.0, "saturation": 1.0, "hue": 0.5, "depth_holes": 1.0, "edge_holes": 1.0}
+LIMITS = {"brightness": 1.0, "contrast": 1.0, "saturation": 1.0, "hue": 0.5, "depth_holes": 1.0, "edge_holes": 1.0,
+          "grey": 1.0}
 JITTER_LIMIT = 0.5
 
 Key = tuple[int, int, int]
@@ -88,6 +92,7 @@ class ImageAugment:
     depth_warp: float = 0.0
     depth_holes: float = 0.0
     edge_holes: float = 0.0
+    grey: float = 0.0
 
     @classmethod
     def of(cls, config: object) -> ImageAugment:
@@ -214,11 +219,13 @@ def cell_draws(h: int, w: int, p: float, rng: np.random.Generator) -> np.ndarray
 
 def augment_rgb(rgb: np.ndarray, o: ImageAugment, key: Key) -> np.ndarray:
     """``rgb`` colour-jittered, blurred and noised (module docstring)."""
-    if not (o.brightness or o.contrast or o.saturation or o.hue or o.blur or o.rgb_noise):
+    if not (o.brightness or o.contrast or o.saturation or o.hue or o.blur or o.rgb_noise or o.grey):
         return rgb
     out = rgb.astype(np.float32)
     if o.brightness or o.contrast or o.saturation or o.hue:
         out = colour_jitter(out, o, op_rng(key, "colour"))
+    if o.grey and op_rng(key, "grey").random() < o.grey:
+        out = cv2.cvtColor(cv2.cvtColor(out, cv2.COLOR_RGB2GRAY), cv2.COLOR_GRAY2RGB)
     if o.blur:
         sigma = op_rng(key, "blur").uniform(0, o.blur)
         if sigma > 0:

@@ -36,11 +36,16 @@ from manifests.errors import InputError, check_format
 
 # Fields that may differ between a run and its resumption without changing any result.
 NEUTRAL_FIELDS = ("out", "num_workers", "manifest", "val_manifest")
+# Options added after checkpoints were first made, with the value that is their absence (off): left out
+# of the hash at that value, so that a run begun before the option existed still resumes.
+LATER_OFF = {"grey": 0.0}
 
 
 def config_hash(config: dict) -> str:
-    """sha256 (hex) of ``config`` without ``NEUTRAL_FIELDS``, keys sorted."""
-    kept = {k: v for k, v in config.items() if k not in NEUTRAL_FIELDS}
+    """sha256 (hex) of ``config`` without ``NEUTRAL_FIELDS`` and the ``LATER_OFF`` fields that are off,
+    keys sorted."""
+    kept = {k: v for k, v in config.items()
+            if k not in NEUTRAL_FIELDS and not (k in LATER_OFF and v == LATER_OFF[k])}
     return hashlib.sha256(json.dumps(kept, sort_keys=True).encode()).hexdigest()
 
 

@@ -133,6 +133,35 @@ def test_no_textures_and_no_materials_give_the_plain_objects(cache_dir):
         assert plain == dressed
 
 
+def test_a_share_of_neutral_objects_changes_their_colours_only(cache_dir):
+    library = Library(cache_dir)
+    names, recoloured, neutral, shares = set(), 0, 0, []
+    for seed in range(6):
+        hued = compose(seed, _ranges(neutral_objects=0.0), library).to_dict()
+        toned = compose(seed, _ranges(neutral_objects=1.0), library).to_dict()
+        shares.append(np.mean([o["color"] != h["color"] for o, h in
+                               zip(compose(seed, _ranges(), library).to_dict()["objects"], hued["objects"])
+                               if h["color"] is not None]))
+        for before, after in zip(hued["objects"], toned["objects"]):
+            if before["color"] is None:
+                assert after["color"] is None, "a model's own colours stay"
+                continue
+            recoloured += 1
+            r, g, b = after["color"][:3]
+            assert max(r, g, b) - min(r, g, b) <= 0.12 * max(r, g, b) + 1e-9, "saturation at most 0.12"
+            assert after["color_name"] == colour_name(after["color"])
+            names.add(after["color_name"])
+            neutral += before["color"] != after["color"]
+            for o in (before, after):
+                del o["color"], o["color_name"]
+        assert hued == toned, "the rest of the scene comes from other streams: unchanged"
+    assert recoloured and neutral == recoloured
+    assert 0.15 < np.mean(shares) < 0.55, f"the default share (0.35) of neutral objects, got {np.mean(shares):.2f}"
+    assert {"white", "black"} <= names, f"whites to blacks, got {sorted(names)}"
+    with pytest.raises(ConfigError, match="neutral_objects"):
+        GenerateConfig(neutral_objects=1.5).validate()
+
+
 def _albedo(scene: Scene, library: Library, index: int = 0) -> tuple[np.ndarray, np.ndarray]:
     """Object ``index`` of ``scene`` drawn alone from above at its true colours: (rgb, mask)."""
     client = connect()

@@ -1,12 +1,22 @@
 """A demo folder holds one job: ``amodal.demo.job`` records it, refuses another job with the
 fields that differ, adds each stage's minutes up over runs, and estimates the time left."""
+import hashlib
 import json
 import logging
 from dataclasses import replace
 
 import pytest
 
-from amodal.demo.job import JOB_NAME, StageClock, claim, job_record, last_rate, recipe_hash, watch_training
+from amodal.demo.job import (
+    JOB_NAME,
+    RECIPE_FIELDS,
+    StageClock,
+    claim,
+    job_record,
+    last_rate,
+    recipe_hash,
+    watch_training,
+)
 from amodal.demo.plan import FULL, FULL_CHAIN, FULL_ESTIMATE, QUICK, QUICK_CHAIN
 from manifests.errors import InputError
 
@@ -106,11 +116,15 @@ def test_the_recipe_hash_changes_with_every_preset_plan_and_prediction_option_bu
     assert recipe_hash(json.loads(json.dumps(base))) == frozen, "the hash of the written record is the same"
     assert set(base["prediction"]) == {"crop_box", "grasp_flip_average", "segmenter_score_threshold"}
     tried = 0
-    for part in ("lacnet_preset", "segmenter_preset", "plan", "chain_plan", "prediction"):
+    for part in ("lacnet_preset", "segmenter_preset", "plan", "chain_plan", "prediction", "generator"):
         for name, value in base[part].items():
             other = json.loads(json.dumps(base))
             other[part][name] = changed(value)
             assert recipe_hash(other) != frozen, f"{part}.{name}"
             tried += 1
     assert tried > 50
+    older = {k: v for k, v in base.items() if k != "generator"}
+    assert recipe_hash(older) == hashlib.sha256(json.dumps({k: older.get(k) for k in RECIPE_FIELDS},
+                                                           sort_keys=True).encode()).hexdigest()[:12], \
+        "a record made before the generator's defaults were recorded keeps its hash"
     assert recipe_hash(record(quick=False, plan=FULL, chain_plan=FULL_CHAIN)) != frozen

@@ -19,6 +19,7 @@ from amodal.cli import build_parser, main
 from amodal.segment import checkpoint as segment_checkpoint
 from amodal.segment.data import VisibleInstances, targets
 from amodal.segment.model import build_model, schedule_of
+from amodal.segment.presets import CPU_SMALL as SEGMENT_CPU_SMALL
 from amodal.segment.presets import RESNET50_FPN
 from amodal.segment.train import TrainConfig as SegmentConfig
 from amodal.segment.train import check_config as check_segment_config
@@ -42,7 +43,7 @@ from lacnet.train import TrainConfig, check_config
 from manifests.errors import ConfigError
 
 H, W = 72, 96
-RGB_OPS = ("brightness", "contrast", "saturation", "hue", "blur", "rgb_noise")
+RGB_OPS = ("brightness", "contrast", "saturation", "hue", "blur", "rgb_noise", "grey")
 DEPTH_OPS = ("depth_noise", "depth_warp", "depth_holes", "edge_holes")
 NEW_LACNET = [f.name for f in fields(ImageAugment)] + ["crop_jitter"]
 NEW_SEGMENT = [f.name for f in fields(ImageAugment)] + ["scale_jitter"]
@@ -63,8 +64,10 @@ def scene() -> tuple[np.ndarray, np.ndarray, np.ndarray]:
 
 
 def only(name: str) -> ImageAugment:
-    """``name`` alone at the cpu-small value (holes over up to 20 %: at 3 % a 72x96 frame often draws none)."""
-    return ImageAugment(**{name: 0.2 if name == "depth_holes" else getattr(KINECT_LIKE, name)})
+    """``name`` alone at the cpu-small value (holes over up to 20 %: at 3 % a 72x96 frame often draws none;
+    the colour always dropped)."""
+    value = {"depth_holes": 0.2, "grey": 1.0}.get(name, getattr(KINECT_LIKE, name))
+    return ImageAugment(**{name: value})
 
 
 def test_every_option_off_is_the_identity():
@@ -73,7 +76,8 @@ def test_every_option_off_is_the_identity():
     assert all(a is b for a, b in zip(scale_crop(rgb, depth, masks, 0.0, (0, 0, 0)), (rgb, depth, masks)))
     assert jitter_box(np.array([3, 4, 10, 5]), 0.0, (0, 0, 0)).tolist() == [3, 4, 10, 5]
     assert all(getattr(PAPER, n) == 0 for n in NEW_LACNET) and all(getattr(RESNET50_FPN, n) == 0 for n in NEW_SEGMENT)
-    assert all(getattr(CPU_SMALL, n) > 0 for n in NEW_LACNET)
+    assert all(getattr(CPU_SMALL, n) > 0 for n in NEW_LACNET if n != "grey")
+    assert CPU_SMALL.grey == 0 and SEGMENT_CPU_SMALL.grey == 0.5, "colour dropped for the segmenter only"
 
 
 @pytest.mark.parametrize("name", RGB_OPS + DEPTH_OPS)
@@ -88,7 +92,8 @@ def test_each_photometric_op_changes_its_channel_only_and_is_seeded(name):
     again = augment_rgbd(rgb, depth, only(name), (1, 2, 3))
     other = augment_rgbd(rgb, depth, only(name), (1, 3, 3))
     assert np.array_equal(again[0], out_rgb) and np.array_equal(again[1], out_depth)
-    assert not (np.array_equal(other[0], out_rgb) and np.array_equal(other[1], out_depth)), "epochs differ"
+    if name != "grey":  # dropped always at 1.0; its draw per item is tested below
+        assert not (np.array_equal(other[0], out_rgb) and np.array_equal(other[1], out_depth)), "epochs differ"
     assert (out_depth[depth == 0] == 0).all(), "invalid depth stays invalid"
 
 
@@ -107,6 +112,18 @@ def test_colour_ops_keep_greys_grey_and_scale_as_drawn():
     assert edge(blurred) < edge(rgb)
     noisy, _ = augment_rgbd(rgb, depth, ImageAugment(rgb_noise=4.0), (0, 0, 1))
     assert 0 < (noisy.astype(float) - rgb).std() <= 4.5
+
+
+def test_grey_drops_the_colour_of_the_share_of_items_drawn():
+    rgb, depth, _ = scene()
+    out, _ = augment_rgbd(rgb, depth, ImageAugment(grey=1.0), (0, 0, 1))
+    luma = cv2.cvtColor(rgb, cv2.COLOR_RGB2GRAY).astype(int)
+    assert (out[..., 0] == out[..., 1]).all() and (out[..., 1] == out[..., 2]).all()
+    assert np.abs(out[..., 0].astype(int) - luma).max() <= 1
+    greyed = [np.ptp(augment_rgbd(rgb, depth, ImageAugment(grey=0.3), (0, 0, i))[0], axis=-1).max() == 0
+              for i in range(400)]
+    assert 0.24 < np.mean(greyed) < 0.36, "about the share asked for"
+    assert greyed == [op_rng((0, 0, i), "grey").random() < 0.3 for i in range(400)]
 
 
 def test_depth_noise_grows_with_distance_about_a_kinect():
@@ -242,7 +259,7 @@ def test_the_trainers_train_with_their_config_options(tmp_path):
     seg = SegmentConfig.from_preset("cpu-small", manifest=str(manifest), out=str(tmp_path / "seg"),
                                     **{**TINY, "scale_jitter": 0.3})
     data = SegmentTrainer(seg, resume=False).data
-    assert data.augment and data.image_augment == KINECT_LIKE and data.scale_jitter == 0.3
+    assert data.augment and data.image_augment == replace(KINECT_LIKE, grey=0.5) and data.scale_jitter == 0.3
 
 
 def test_bad_values_name_the_field(tmp_path):

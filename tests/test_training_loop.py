@@ -21,7 +21,7 @@ from amodal.segment import checkpoint as segment_checkpoint
 from amodal.segment.train import TrainConfig as SegmentConfig
 from amodal.segment.train import train as train_segmenter
 from lacnet import checkpoint as lacnet_checkpoint
-from lacnet.run_checkpoint import config_hash
+from lacnet.run_checkpoint import LATER_OFF, config_hash
 from lacnet.train import TrainConfig, train
 from lacnet.training import LogWindow
 from manifests.errors import ConfigError
@@ -60,7 +60,9 @@ def same_weights(a: Path, b: Path) -> bool:
 
 
 def old_config_hash(config: dict) -> str:
-    """config_hash as the trainers computed it before the shared loop (written out here)."""
+    """config_hash as the trainers computed it before the shared loop (written out here), of ``config``
+    as that code made it: without the options added since (``LATER_OFF``) where they are off."""
+    config = {k: v for k, v in config.items() if not (k in LATER_OFF and v == LATER_OFF[k])}
     kept = {k: v for k, v in config.items() if k not in ("out", "num_workers", "manifest", "val_manifest")}
     return hashlib.sha256(json.dumps(kept, sort_keys=True).encode()).hexdigest()
 
@@ -119,11 +121,12 @@ def test_an_old_lacnet_log_window_is_converted_and_a_new_one_kept():
 
 
 # config_hash of each preset's config as the trainers computed it before the shared loop: a change
-# means checkpoints made with the preset can no longer resume.
+# means checkpoints made with the preset can no longer resume. The segmenter's cpu-small has its own
+# since it drops the colour of half its images (grey 0.5): a new preset, whose old runs rerun.
 PRESET_HASHES = {
     (TrainConfig, "paper"): "0ddcc666b498d1944bd19c48d17033e3f52cc5548508c06474385ff92bd5e54e",
     (TrainConfig, "cpu-small"): "03f4282f992018ef58a22a8d3e43653f4a2eb7bed4976940fe4174ed8004be14",
-    (SegmentConfig, "cpu-small"): "f0cca1ce51673863d88bbe9de5ddd5b83ca9fbc57a7f2b57730fdf4df0394067",
+    (SegmentConfig, "cpu-small"): "76d3f24bb72df301c9dbda9d3db66a0ffeb65e3e7bff9a0ebde66b87643afdb1",
     (SegmentConfig, "resnet50-fpn"): "4409548b2aa0909c0aedaaea5129a7938296afc51db94d1688981dea59320bbe",
 }
 
@@ -133,6 +136,7 @@ def test_the_presets_configs_hash_as_before():
         config = asdict(config_type.from_preset(preset, manifest="m", out="o"))
         assert (preset, config_hash(config)) == (preset, expected)
         assert config_hash(config) == old_config_hash(config)
+    assert config_hash({"lr": 1.0, "grey": 0.0}) == config_hash({"lr": 1.0}) != config_hash({"lr": 1.0, "grey": 0.5})
 
 
 def test_validation_needs_a_manifest_and_a_callable_together(data, tmp_path):

@@ -109,6 +109,10 @@ def register(sub: argparse._SubParsersAction) -> None:
                         "(stripes, blocks, noise, dots, printed labels with lettering and a logo; several "
                         "colours each) multiplied by their colour; the rest keep one plain colour (default "
                         "0.6; 0 = plain colours)")
+    p.add_argument("--neutral-objects", type=float, default=0.35, metavar="P",
+                   help="share of the recoloured objects given a near-neutral colour instead of a hue: white, "
+                        "grey or black (saturation 0-0.12, value 0.1-0.97), as much real packaging, crockery "
+                        "and plastic is; drawn from a stream of its own (default 0.35; 0 = every object a hue)")
     p.add_argument("--materials", type=on_off, metavar="{on,off}", default=True,
                    help="on (default): per-object roughness, specular strength and 15%% metallic objects, "
                         "recorded with each object and used by --renderer blender (the pybullet renderer has "
@@ -150,7 +154,8 @@ def run(args: argparse.Namespace) -> int:
                             renderer=args.renderer, samples=args.samples, denoise=args.denoise,
                             elevation=args.elevation, distance=args.distance, camera=args.camera,
                             room=args.room, object_textures=args.object_textures, materials=args.materials,
-                            rgb_effects=args.rgb_effects, objects_scale=args.objects_scale)
+                            rgb_effects=args.rgb_effects, objects_scale=args.objects_scale,
+                            neutral_objects=args.neutral_objects)
     path = generate(config, args.out, workers=args.workers, slice_=args.shard, version=package_version())
     print(written(path))
     return 0

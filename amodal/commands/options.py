@@ -6,7 +6,7 @@ import logging
 import os
 from collections.abc import Callable, Mapping
 
-from lacnet.image_augment import BLOB_AXES, EDGE_BAND, EDGE_STEP, KINECT_LIKE, WARP_CELL
+from lacnet.image_augment import BLOB_AXES, EDGE_BAND, EDGE_STEP, WARP_CELL, ImageAugment
 from manifests.errors import InputError
 
 log = logging.getLogger(__name__)
@@ -139,9 +139,10 @@ def settle_dataset(args: argparse.Namespace, command: str) -> None:
         raise InputError(f"{command} needs a dataset: {command} DATASET ... (its manifest.json or folder)")
 
 
-def add_image_augment(group: argparse._ArgumentGroup, *, off: str) -> None:
+def add_image_augment(group: argparse._ArgumentGroup, *, small: ImageAugment, off: str) -> None:
     """The photometric training augmentation options, one per ``lacnet.image_augment.ImageAugment``
-    field (dest = the field); ``off`` names the preset that has them all off."""
+    field (dest = the field); ``small`` is the cpu-small preset (its values are the defaults shown),
+    ``off`` names the preset that has them all off."""
     helps = {
         "brightness": "multiply RGB by a factor drawn in 1 +- B",
         "contrast": "scale RGB about its mean grey by a factor drawn in 1 +- C",
@@ -157,10 +158,11 @@ def add_image_augment(group: argparse._ArgumentGroup, *, off: str) -> None:
                        "real sensor's holes",
         "edge_holes": f"zero the depth on the far side of depth steps (over {EDGE_STEP * 100:g} cm, within {EDGE_BAND} "
                       "px) in stretches drawn with this probability (0..1): a real sensor's edge shadows",
+        "grey": "drop the colour (each pixel to its grey) with this probability (0..1)",
     }
-    metavars = {"depth_noise": "MM", "depth_warp": "MM", "rgb_noise": "N", "blur": "BLUR"}
+    metavars = {"depth_noise": "MM", "depth_warp": "MM", "rgb_noise": "N", "blur": "BLUR", "grey": "P"}
     for name, text in helps.items():
         group.add_argument(f"--{name.replace('_', '-')}", type=float, default=None,
                            metavar=metavars.get(name, name[0].upper()),
                            help=f"training only: {text}; 0 = off (default: the preset's, cpu-small "
-                                f"{getattr(KINECT_LIKE, name):g}, {off} 0)")
+                                f"{getattr(small, name):g}, {off} 0)")

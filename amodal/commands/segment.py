@@ -90,7 +90,7 @@ def add_train(commands: argparse._SubParsersAction) -> None:
     parser.add_argument("--stop-after", type=int, default=None,
                         help="leave after this many steps (with a checkpoint); --resume continues")
     augmentation = parser.add_argument_group("training augmentation (besides the horizontal flip)")
-    add_image_augment(augmentation, off="resnet50-fpn")
+    add_image_augment(augmentation, small=ImageAugment.of(PRESETS["cpu-small"]), off="resnet50-fpn")
     augmentation.add_argument("--scale-jitter", type=float, default=None, metavar="S",
                               help="training only: scale each image and its masks by a factor drawn in 1 +- S "
                                    "(0..0.5), cropped or padded (RGB 0, depth invalid) back to its size; 0 = off "

@@ -6,6 +6,7 @@ import dataclasses
 
 from amodal.commands.options import add_dataset, add_image_augment, on_off
 from lacnet.crop_box import CROP_BOXES
+from lacnet.image_augment import ImageAugment
 from lacnet.presets import BACKBONE_NAMES, LAYER4_STRIDES, PRESETS
 
 ON_OFF = {"type": on_off, "metavar": "{on,off}"}
@@ -66,7 +67,7 @@ def _beyond_the_paper(group: argparse._ArgumentGroup) -> None:
 
 
 def _augmentation(group: argparse._ArgumentGroup) -> None:
-    add_image_augment(group, off="paper")
+    add_image_augment(group, small=ImageAugment.of(PRESETS["cpu-small"]), off="paper")
     group.add_argument("--crop-jitter", type=float, default=None, metavar="J",
                        help="training only: rescale and move the box each crop is taken about by up to J of its "
                             "extent (0..0.5), as about an imperfect predicted visible mask; 0 = off (default: the "

@@ -1,7 +1,8 @@
 """What a demo folder is: the one job it holds, and the minutes each of its stages took.
 
 ``<out>/demo.json`` records the job (seed, plan, quick or not, package version, the ``cpu-small``
-presets of LAC-Net and of the segmenter, the prediction options, and under ``code`` the code it
+presets of LAC-Net and of the segmenter, the prediction options, the generator's defaults (every
+``datagen.pipeline.GenerateConfig`` field the plan does not set comes from them), and under ``code`` the code it
 runs on, :func:`amodal.code_record.code_record`); a demo run into a folder that records another job
 is an input error naming the folder and the fields that differ, and a run of the same job on the
 same code resumes (a cut-off demo is run again whole when the code changed). The *recipe* is the
@@ -36,6 +37,9 @@ STAGES_NAME = "stages.json"
 
 
 RECIPE_FIELDS = ("quick", "plan", "chain_plan", "version", "lacnet_preset", "segmenter_preset", "prediction")
+# Recipe fields recorded since a later version: part of the recipe when a record has them, so that the
+# hash of a record made before them stays what it was.
+LATER_RECIPE_FIELDS = ("generator",)
 
 
 def prediction_options() -> dict:
@@ -51,16 +55,18 @@ def prediction_options() -> dict:
 def job_record(*, seed: int, quick: bool, plan: Any, chain_plan: Any, version: str) -> dict:
     """The identity of a demo job: everything that changes what it writes, and the code it runs on."""
     from amodal.segment.presets import get_preset as segmenter_preset
+    from datagen.pipeline import GenerateConfig
     from lacnet.presets import get_preset as lacnet_preset
     return {"seed": seed, "quick": quick, "plan": asdict(plan), "chain_plan": asdict(chain_plan),
             "version": version, "lacnet_preset": asdict(lacnet_preset("cpu-small")),
             "segmenter_preset": asdict(segmenter_preset("cpu-small")), "prediction": prediction_options(),
-            "code": code_record()}
+            "generator": asdict(GenerateConfig()), "code": code_record()}
 
 
 def recipe_hash(record: dict) -> str:
     """The first 12 hex digits of the sha256 of a job record's recipe fields (canonical JSON)."""
-    recipe = {key: record.get(key) for key in RECIPE_FIELDS}
+    recipe = {key: record.get(key) for key in RECIPE_FIELDS} | {
+        key: record[key] for key in LATER_RECIPE_FIELDS if key in record}
     return hashlib.sha256(json.dumps(recipe, sort_keys=True).encode()).hexdigest()[:12]
 
 

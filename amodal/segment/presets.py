@@ -80,8 +80,9 @@ RESNET50_FPN = Preset(
 # 128 RoIs per image from 300 proposals, batch 2, the demo's number of steps. Beside other jobs
 # run it with OMP_NUM_THREADS=1. benchmarks/segment.py prints the cost per image; docs/RESULTS.md
 # what it finds, docs/EXPERIMENTS.md how it was chosen and what the sizing rests on.
-# It trains with the Kinect-like augmentation (lacnet.image_augment.KINECT_LIKE) and scales of 0.75-1.25:
-# the demo runs it on real frames.
+# It trains with the Kinect-like augmentation (lacnet.image_augment.KINECT_LIKE), scales of 0.75-1.25
+# and the colour dropped from half of its images (grey 0.5: without it, it learnt that objects are
+# saturated and missed the white, grey and black ones of real frames): the demo runs it on real frames.
 CPU_SMALL = Preset(
     name="cpu-small", backbone="resnet18", backbone_width=32, fpn_channels=32, anchor_sizes=(16, 32, 64, 128, 256),
     box_head_dim=256, mask_head_channels=32, shared_heads=True, min_size=192, max_size=256,
@@ -89,7 +90,7 @@ CPU_SMALL = Preset(
     rpn_batch_per_image=128, box_batch_per_image=128, detections_per_image=30,
     batch_size=2, steps=1_030, lr=2e-3, weight_decay=1e-4, warmup_steps=30, grad_clip=10.0,
     checkpoint_every=100, log_every=10, val_every=1_000, val_images=24, num_workers=0, scale_jitter=0.25,
-    **asdict(KINECT_LIKE))
+    **(asdict(KINECT_LIKE) | {"grey": 0.5}))
 
 PRESETS = {p.name: p for p in (CPU_SMALL, RESNET50_FPN)}
 
