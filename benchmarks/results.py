@@ -15,14 +15,17 @@ default docs/RESULTS.md) and the README's block between the lines ``RESULTS_BEGI
 ``RESULTS_END`` (``--readme``); rendering reads the record only, never a demo folder, and the same
 record renders the same text. By default both steps run; ``--render-only`` renders ``--json``
 alone; ``--print`` collects and prints the page, writing no file (a look at other folders or, with
-``--lacnet NAME``, another checkpoint's reports of the same scenes). Pages are written atomically.
+``--lacnet NAME``, another checkpoint's reports of the same scenes). ``--note SEED:TEXT`` records a fact
+about one run that its reports do not hold (that it was cut off and run again whole, that its minutes
+include a pause), printed under its group. Pages are written atomically.
 
 Record: ``{"format": FORMAT, "format_version": 1, "command": the collecting command, "recipe": 12 hex,
 "choice_seeds": [int], "lacnet": NAME, "allow_mixed_code": bool, "rule": {"test", "correction",
-"alpha", "min_seeds"}, "groups": [group record]}``, a group record as ``benchmarks.demo_seeds``
-makes it, its ``novel`` (where measured) with ``"census"`` (``benchmarks.unseen_classes.pooled_census``)
-and each run's figures with ``"raw"`` (:func:`raw_figures`), ``"real"`` (:func:`real_figures`) and
-``"minutes"`` (``{"stages": {stage: minutes} of DEMO/stages.json, "all": their sum}``).
+"alpha", "min_seeds"}, "notes": {seed: [text]} (absent when none), "groups": [group record]}``, a
+group record as ``benchmarks.demo_seeds`` makes it, its ``novel`` (where measured) with ``"census"``
+(``benchmarks.unseen_classes.pooled_census``) and each run's figures with ``"raw"`` (:func:`raw_figures`),
+``"real"`` (:func:`real_figures`) and ``"minutes"`` (``{"stages": {stage: minutes} of DEMO/stages.json,
+"all": their sum}``).
 """
 from __future__ import annotations
 
@@ -103,10 +106,15 @@ def real_figures(folder: Path) -> dict | None:
             "amodal": {m: {k: amodal[m][k] for k in ("miou_full", "miou_occ")} for m in METHODS}}
 
 
-def collect(folders: list[Path], split: GroupSplit, *, lacnet: str = "lacnet") -> dict:
-    """The results record (module docstring) of the demo ``folders``, as JSON reads it back."""
+def collect(folders: list[Path], split: GroupSplit, *, lacnet: str = "lacnet",
+            notes: list[tuple[int, str]] = ()) -> dict:
+    """The results record (module docstring) of the demo ``folders``, as JSON reads it back; ``notes``:
+    (seed, text) pairs, each about one of the runs (InputError for a seed none of them has)."""
     runs = [read_run(folder, lacnet) for folder in folders]
     by_seed = {r["seed"]: folder for r, folder in zip(runs, folders)}
+    strays = sorted({seed for seed, _ in notes} - set(by_seed))
+    if strays:
+        raise InputError(f"--note for seed(s) {', '.join(map(str, strays))}: no such run among the folders")
     recipe, groups = split_groups(runs, split)
     records = []
     for kind, group in groups:
@@ -121,10 +129,13 @@ def collect(folders: list[Path], split: GroupSplit, *, lacnet: str = "lacnet") -
             figures["raw"], figures["minutes"] = raw_figures(folder), {"stages": stages, "all": sum(stages.values())}
             figures["real"] = real_figures(folder)
         records.append(record)
-    record = {"format": FORMAT, "format_version": 1, "command": command(folders, split, lacnet), "recipe": recipe,
+    record = {"format": FORMAT, "format_version": 1, "command": command(folders, split, lacnet, notes),
+              "recipe": recipe,
               "choice_seeds": sorted(split.choice_seeds), "lacnet": lacnet, "allow_mixed_code": split.allow_mixed_code,
               "rule": {"test": "one-sided paired t-test over seeds", "correction": "holm", "alpha": ALPHA,
                        "min_seeds": MIN_SEEDS}, "groups": records}
+    for seed, text in notes:
+        record.setdefault("notes", {}).setdefault(str(seed), []).append(text)
     return json.loads(json.dumps(record, allow_nan=False, sort_keys=True))  # as the file reads back
 
 
@@ -293,7 +304,13 @@ def minutes_table(runs: list[dict]) -> str:
     return "\n".join(rows)
 
 
-def group_section(group: dict, rule: dict) -> list[str]:
+def notes_lines(group: dict, notes: dict) -> list[str]:
+    """The notes on the runs of ``group`` (a list under a heading), none when it has none."""
+    lines = [f"- seed {r['seed']}: {text}" for r in group["runs"] for text in notes.get(str(r["seed"]), [])]
+    return ["### Notes on the runs", "", *lines, ""] if lines else []
+
+
+def group_section(group: dict, rule: dict, notes: dict) -> list[str]:
     """The page's section of one group of seeds."""
     claims = [claim_line(c, rule) for c in group["claims"] if not c["id"].startswith(NOVEL)]
     return [f"## {heading(group)}", "", code_line(group), "",
@@ -302,7 +319,7 @@ def group_section(group: dict, rule: dict) -> list[str]:
             *claims, "", family_line(group), "", f"### The {NOVEL_SET}", "", *novel_section(group, rule),
             "### From raw frames", "", raw_table(group["runs"]), "", "### On real frames", "",
             *real_section(group["runs"]), "### Minutes per stage", "",
-            minutes_table(group["runs"]), ""]
+            minutes_table(group["runs"]), "", *notes_lines(group, notes)]
 
 
 def rule_text(record: dict) -> str:
@@ -335,7 +352,7 @@ def page(record: dict) -> str:
              "its recipe)" + (f", LAC-Net's reports `eval/{record['lacnet']}.json` and `grasp/{record['lacnet']}.json`"
                               if record["lacnet"] != "lacnet" else "") + ". " + rule_text(record), ""]
     for group in record["groups"]:
-        lines += group_section(group, record["rule"])
+        lines += group_section(group, record["rule"], record.get("notes", {}))
     return "\n".join(lines).rstrip() + "\n"
 
 
@@ -423,11 +440,23 @@ def seed_list(text: str) -> tuple[int, ...]:
         raise argparse.ArgumentTypeError(f"{text!r}: need seeds separated by commas, e.g. 0,1") from None
 
 
-def command(folders: list[Path], split: GroupSplit, lacnet: str) -> str:
+def note_arg(text: str) -> tuple[int, str]:
+    """``"1237:text"`` -> ``(1237, "text")`` (argparse type of ``--note``)."""
+    seed, sep, note = text.partition(":")
+    try:
+        if not sep or not note.strip():
+            raise ValueError
+        return int(seed), note.strip()
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r}: need SEED:TEXT, e.g. '1237:run again whole'") from None
+
+
+def command(folders: list[Path], split: GroupSplit, lacnet: str, notes: list[tuple[int, str]] = ()) -> str:
     """The collecting command as the page names it: its options and the folders' names."""
     seeds = ",".join(map(str, split.choice_seeds)) or "''"
     options = [f"--choice-seeds {seeds}"] + [f"--recipe {split.recipe}"] * bool(split.recipe)
     options += ["--allow-mixed-code"] * split.allow_mixed_code + [f"--lacnet {lacnet}"] * (lacnet != "lacnet")
+    options += [f"--note '{seed}:{text}'" for seed, text in notes]
     return " ".join(["python -m benchmarks.results", *options, *(folder.name for folder in folders)])
 
 
@@ -445,6 +474,9 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--lacnet", default="lacnet", metavar="NAME",
                         help="LAC-Net's reports are eval/NAME.json and grasp/NAME.json of each folder "
                              "(default: lacnet, the demo's own)")
+    parser.add_argument("--note", type=note_arg, action="append", default=[], metavar="SEED:TEXT",
+                        help="a fact about the run of SEED that its reports do not hold (that it was cut off and "
+                             "run again whole, that its minutes include a pause); printed under its group; repeatable")
     parser.add_argument("--json", type=Path, default=ROOT / "docs/results.json",
                         help="the results record (default docs/results.json)")
     parser.add_argument("--out", type=Path, default=ROOT / "docs/RESULTS.md",
@@ -456,8 +488,8 @@ def main(argv: list[str] | None = None) -> int:
     mode.add_argument("--render-only", action="store_true", help="render --json alone; reads no demo folder")
     mode.add_argument("--print", action="store_true", help="collect and print the page; writes no file")
     args = parser.parse_args(argv)
-    if args.render_only and (args.runs or args.choice_seeds is not None):
-        parser.error("--render-only reads no demo folder: give neither folders nor --choice-seeds")
+    if args.render_only and (args.runs or args.choice_seeds is not None or args.note):
+        parser.error("--render-only reads no demo folder: give neither folders, --choice-seeds nor --note")
     if not args.render_only and (not args.runs or args.choice_seeds is None):
         parser.error("give the demo folders and --choice-seeds (the seeds that chose the recipe; '' for none)")
     try:
@@ -465,7 +497,7 @@ def main(argv: list[str] | None = None) -> int:
             record = read_record(args.json)
         else:
             split = GroupSplit(args.choice_seeds, args.recipe, args.allow_mixed_code)
-            record = collect(args.runs, split, lacnet=args.lacnet)
+            record = collect(args.runs, split, lacnet=args.lacnet, notes=args.note)
         if args.print:
             print(page(record), end="")
             return 0

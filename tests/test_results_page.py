@@ -98,6 +98,23 @@ def test_every_run_is_of_one_recipe_and_one_folder_per_seed(tmp_path):
         results.collect([folders[0], twice], GroupSplit(choice_seeds=(0,)))
 
 
+def test_a_note_on_a_run_is_recorded_and_printed_under_its_group(tmp_path):
+    folders = [demo_folder(tmp_path, s) for s in (0, 811)]
+    notes = [(811, "cut off after 19 minutes; run again whole from the same commit"), (811, "a pause")]
+    record = results.collect(folders, GroupSplit(choice_seeds=(0,)), notes=notes)
+    assert record["notes"] == {"811": [text for _, text in notes]}
+    assert "--note '811:a pause'" in record["command"]
+    choice, confirmation = results.page(record).split("## Confirmation seeds")
+    assert "Notes on the runs" not in choice
+    assert "### Notes on the runs\n\n- seed 811: cut off after 19 minutes; run again whole from the same commit\n" \
+           "- seed 811: a pause\n" in confirmation
+    with pytest.raises(InputError, match="seed\\(s\\) 5: no such run"):
+        results.collect(folders, GroupSplit(choice_seeds=(0,)), notes=[(5, "x")])
+    assert "notes" not in results.collect(folders, GroupSplit(choice_seeds=(0,)))
+    with pytest.raises(SystemExit):
+        results.main(["--choice-seeds", "0", "--note", "811", *map(str, folders)])
+
+
 def test_the_command_line_needs_the_choice_seeds_and_renders_only_without_folders(tmp_path, capsys):
     folder = demo_folder(tmp_path, 0)
     with pytest.raises(SystemExit) as exit_:
