@@ -31,6 +31,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import shlex
 import sys
 from pathlib import Path
 
@@ -452,11 +453,12 @@ def note_arg(text: str) -> tuple[int, str]:
 
 
 def command(folders: list[Path], split: GroupSplit, lacnet: str, notes: list[tuple[int, str]] = ()) -> str:
-    """The collecting command as the page names it: its options and the folders' names."""
+    """The collecting command as the page names it: its options (notes quoted for a POSIX shell) and the
+    folders' names."""
     seeds = ",".join(map(str, split.choice_seeds)) or "''"
     options = [f"--choice-seeds {seeds}"] + [f"--recipe {split.recipe}"] * bool(split.recipe)
     options += ["--allow-mixed-code"] * split.allow_mixed_code + [f"--lacnet {lacnet}"] * (lacnet != "lacnet")
-    options += [f"--note '{seed}:{text}'" for seed, text in notes]
+    options += [f"--note {shlex.quote(f'{seed}:{text}')}" for seed, text in notes]
     return " ".join(["python -m benchmarks.results", *options, *(folder.name for folder in folders)])
 
 

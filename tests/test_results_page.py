@@ -2,6 +2,7 @@
 and the README's claims table from it alone; runs of different code are not pooled unless asked,
 and then the page says so; the novel-shape set holds no training class and the page counts it."""
 import json
+import shlex
 import shutil
 from pathlib import Path
 
@@ -104,6 +105,8 @@ def test_a_note_on_a_run_is_recorded_and_printed_under_its_group(tmp_path):
     record = results.collect(folders, GroupSplit(choice_seeds=(0,)), notes=notes)
     assert record["notes"] == {"811": [text for _, text in notes]}
     assert "--note '811:a pause'" in record["command"]
+    quoted = results.collect(folders, GroupSplit(choice_seeds=(0,)), notes=[(811, "LAC-Net's training")])["command"]
+    assert shlex.split(quoted)[5:7] == ["--note", "811:LAC-Net's training"], "the command runs as printed"
     choice, confirmation = results.page(record).split("## Confirmation seeds")
     assert "Notes on the runs" not in choice
     assert "### Notes on the runs\n\n- seed 811: cut off after 19 minutes; run again whole from the same commit\n" \
