@@ -31,7 +31,7 @@ VIEWS = 5
 
 def dataset(folder: Path, images: int, workers: int) -> Path:
     """The generated benchmark dataset in ``folder`` (made, or resumed, when not finished)."""
-    from datagen.pipeline import GenerateConfig  # not in the site's worker processes
+    from datagen.config import GenerateConfig  # not in the site's worker processes
     from datagen.pipeline import run as generate
     if (folder / "manifest.json").exists():
         return folder / "manifest.json"

@@ -36,9 +36,10 @@ import numpy as np
 
 import manifests
 from benchmarks.naive_generate import naive_samples
+from datagen.config import GenerateConfig
 from datagen.d435 import d435
 from datagen.noise import realsense
-from datagen.pipeline import GenerateConfig, Timer, scene_samples, tasks
+from datagen.pipeline import Timer, scene_samples, tasks
 from manifests.sample import Sample
 
 STAGES = ("physics", "foam", "settle", "render", "masks", "sensor", "write")

@@ -27,7 +27,8 @@ import manifests
 from amodal.grasp.kinova import KinovaArm
 from amodal.grasp.runner import ReplayConfig, replay_trial, select_trials
 from datagen.assets import Library
-from datagen.pipeline import GenerateConfig, rebuild_world, run
+from datagen.config import GenerateConfig
+from datagen.pipeline import rebuild_world, run
 
 
 class StepCounter:

@@ -22,10 +22,11 @@ import pybullet as pb
 
 from datagen.assets import Library
 from datagen.builder import World
+from datagen.config import GenerateConfig
 from datagen.foam import PACKING, PROFILE_STEP
 from datagen.foam_surface import grid, profile
 from datagen.physics import contact_threshold
-from datagen.pipeline import GenerateConfig, Timer, dropped_world, scene_samples
+from datagen.pipeline import Timer, dropped_world, scene_samples
 from datagen.render.base import Silhouettes, Window
 from datagen.scene import Camera, Foam, Scene
 from manifests.sample import Sample

@@ -17,6 +17,6 @@ and :mod:`~datagen.pipeline` turns them into ``manifests.Sample`` records (with
 """
 from manifests.lazy import lazy_exports
 
-EXPORTS = {"GenerateConfig": "datagen.pipeline", "run": "datagen.pipeline", "write_synthetic": "datagen.toy_scenes"}
+EXPORTS = {"GenerateConfig": "datagen.config", "run": "datagen.pipeline", "write_synthetic": "datagen.toy_scenes"}
 __all__ = list(EXPORTS)
 __getattr__ = lazy_exports(__name__, EXPORTS)

@@ -218,7 +218,7 @@ def cell_draws(h: int, w: int, p: float, rng: np.random.Generator) -> np.ndarray
 
 
 def augment_rgb(rgb: np.ndarray, o: ImageAugment, key: Key) -> np.ndarray:
-    """``rgb`` colour-jittered, blurred and noised (module docstring)."""
+    """``rgb`` colour-jittered, its colour dropped (grey), blurred and noised (module docstring)."""
     if not (o.brightness or o.contrast or o.saturation or o.hue or o.blur or o.rgb_noise or o.grey):
         return rgb
     out = rgb.astype(np.float32)

@@ -9,8 +9,8 @@ import pytest
 
 from datagen.assets import Library
 from datagen.cameras import look_at
+from datagen.config import GenerateConfig
 from datagen.meshes import box, write_obj
-from datagen.pipeline import GenerateConfig
 from datagen.scene import Camera, Light, Scene, SceneObject, Setup
 
 BOX_SIZE = (0.10, 0.08, 0.05)

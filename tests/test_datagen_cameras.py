@@ -10,7 +10,8 @@ from datagen_fixtures import cache_dir, tiny_config  # noqa: F401
 from amodal.cli import main
 from datagen.cameras import ViewRange, parse_camera, sample_camera, view_geometry
 from datagen.compose import compose, drop_area
-from datagen.pipeline import GenerateConfig, scene_samples, tasks
+from datagen.config import GenerateConfig
+from datagen.pipeline import scene_samples, tasks
 from manifests.errors import ConfigError
 
 AREA = [-0.2, -0.1, 0.1, 0.15]

@@ -10,7 +10,7 @@ from datagen_fixtures import cache_dir  # noqa: F401
 
 import manifests
 from amodal.cli import main
-from datagen.pipeline import GenerateConfig
+from datagen.config import GenerateConfig
 from datagen.pipeline import run as generate
 from manifests.errors import InputError
 
@@ -98,3 +98,12 @@ def test_resuming_into_another_job_is_refused(tmp_path, cache_dir, capsys):
     assert main(["generate", "--out", str(out), "--scenes", "1", "--seed", "9", "--cache", str(cache_dir), *TINY]) == 2
     assert "different job" in capsys.readouterr().err
     assert json.loads((out / "job.json").read_text())["producer"]["seed"] == 0
+
+
+def test_the_command_s_defaults_are_the_config_s():
+    from amodal.cli import build_parser
+    from amodal.commands.generate import config_of
+    args = build_parser().parse_args(["generate", "--out", "x"])
+    assert config_of(args) == GenerateConfig()
+    given = build_parser().parse_args(["generate", "--out", "x", "--foam-depth", "1:2.5", "--neutral-objects", "0.2"])
+    assert config_of(given).foam_depth == (0.01, 0.025) and config_of(given).neutral_objects == 0.2

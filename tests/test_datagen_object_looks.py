@@ -18,10 +18,10 @@ from datagen.assets import Library
 from datagen.builder import build_world
 from datagen.colour_names import colour_name
 from datagen.compose import SceneRanges, compose
+from datagen.config import GenerateConfig
 from datagen.meshes import UV_TILE, box, obj_text
 from datagen.object_colours import ALBEDO_LIGHT, albedo_camera, albedo_colour_name
 from datagen.object_textures import FAMILIES, GROUND_SHARE, VARIANTS, object_texture_path
-from datagen.pipeline import GenerateConfig
 from datagen.render.pybullet_render import PyBulletRenderer
 from datagen.scene import REFERENCE_IRRADIANCE, Light, Scene, SceneObject, Setup
 from manifests.errors import ConfigError, InputError

@@ -2,7 +2,7 @@
 
 ``<out>/demo.json`` records the job (seed, plan, quick or not, package version, the ``cpu-small``
 presets of LAC-Net and of the segmenter, the prediction options, the generator's defaults (every
-``datagen.pipeline.GenerateConfig`` field the plan does not set comes from them), and under ``code`` the code it
+``datagen.config.GenerateConfig`` field the plan does not set comes from them), and under ``code`` the code it
 runs on, :func:`amodal.code_record.code_record`); a demo run into a folder that records another job
 is an input error naming the folder and the fields that differ, and a run of the same job on the
 same code resumes (a cut-off demo is run again whole when the code changed). The *recipe* is the
@@ -55,7 +55,7 @@ def prediction_options() -> dict:
 def job_record(*, seed: int, quick: bool, plan: Any, chain_plan: Any, version: str) -> dict:
     """The identity of a demo job: everything that changes what it writes, and the code it runs on."""
     from amodal.segment.presets import get_preset as segmenter_preset
-    from datagen.pipeline import GenerateConfig
+    from datagen.config import GenerateConfig
     from lacnet.presets import get_preset as lacnet_preset
     return {"seed": seed, "quick": quick, "plan": asdict(plan), "chain_plan": asdict(chain_plan),
             "version": version, "lacnet_preset": asdict(lacnet_preset("cpu-small")),

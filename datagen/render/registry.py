@@ -33,7 +33,7 @@ DEFAULT_RENDERER = "pybullet"
 
 
 class RenderSettings(Protocol):
-    """The fields of the generator's config (:class:`datagen.pipeline.GenerateConfig`) that the
+    """The fields of the generator's config (:class:`datagen.config.GenerateConfig`) that the
     built-in renderers read: Cycles' paths per pixel and denoising."""
 
     samples: int
