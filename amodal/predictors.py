@@ -1,10 +1,11 @@
 """The one name -> predictor lookup (``--method`` of eval, ``--masks`` of grasp, the demo's methods).
 
-A name is a baseline of :data:`amodal.evaluation.BASELINES` (``visible``, ``convex-hull``, the
-ground truth ``gt-amodal``) or names a predictor of a kind of :data:`PREDICTOR_KINDS` (today one:
-``lacnet``, the path of a LAC-Net checkpoint file). Library functions take the predictor itself;
-whatever starts from a name (the commands, the demo, the benchmark scripts) resolves it here, and
-the commands' ``--help`` lists the names from the same two registries (:func:`method_help`).
+A name is a baseline of :data:`amodal.evaluation.BASELINES` (``visible``, ``convex-hull``,
+``convex-hull-depth``, the ground truth ``gt-amodal``) or names a predictor of a kind of
+:data:`PREDICTOR_KINDS` (today one: ``lacnet``, the path of a LAC-Net checkpoint file). Library
+functions take the predictor itself; whatever starts from a name (the commands, the demo, the
+benchmark scripts) resolves it here, and the commands' ``--help`` lists the names from the same two
+registries (:func:`method_help`).
 """
 from __future__ import annotations
 

@@ -4,7 +4,12 @@ LAC-Net's claims in a group.
 
 Reading (:func:`read_run`): one finished ``amodal demo --out`` folder's reports (``demo.json``,
 ``eval/*.json``, ``grasp/*.json``) and the scene maps of its held-out and grasp datasets; nothing
-is computed again. ``lacnet`` names LAC-Net's two reports, ``eval/NAME.json`` and
+is computed again. The baselines of a run are the honest baselines
+(``amodal.evaluation.baselines.honest_baselines``) with a held-out report in the folder; every
+folder has ``visible`` and ``convex-hull`` (``REQUIRED``), and a baseline registered after a folder
+was made gets its reports there from ``python -m benchmarks.later_baselines``: a report made by
+other code than the run's is named in the run's ``later``, and the runs of one group must have the
+same baselines. ``lacnet`` names LAC-Net's two reports, ``eval/NAME.json`` and
 ``grasp/NAME.json`` (default the demo's own ``lacnet``): another checkpoint on the same scenes, e.g.
 
     amodal eval demo-0/data/heldout --method other.pt --out demo-0/eval/other.json
@@ -18,8 +23,8 @@ run without one ("code not recorded"), unless ``allow_mixed_code``.
 
 The rule (:func:`decide`): each claim of a group -- LAC-Net's mIoU full and mIoU occ against the
 baseline better by mean over the group's seeds (on the held-out scenes, and on the novel-shape set
-of ``benchmarks.unseen_classes`` where it was made), and its Good grasps against the convex-hull
-centre and against the visible-mask centre -- is decided by the one-sided paired t-test over the
+of ``benchmarks.unseen_classes`` where it was made), and its Good grasps against the centre of
+each baseline the runs replayed grasps of -- is decided by the one-sided paired t-test over the
 seeds of the per-seed leads (mIoU: percentage points; Good grasps: the seed's Good count less the
 baseline's on the same trials), n - 1 degrees of freedom, with Holm's correction over the family of
 the claims the group decides; a claim is supported at Holm-adjusted p < ``ALPHA``. A confirmation
@@ -34,14 +39,16 @@ Formats (JSON-ready; ``docs/results.json`` holds one group record per group):
 
 - run figures (:func:`run_figures`): ``{"seed": int, "folder": name, "recipe": 12 hex, "code":
   code record | None, "miou": {method: {metric: percent}}, "good": {source: Good count},
-  "trials": [trial count of each source]}``;
-- claim: ``{"id": "heldout/miou_full" | "heldout/miou_occ" | "grasp/convex-hull" | "grasp/visible" |
-  "novel/miou_full" | "novel/miou_occ", "against": baseline method, "seeds": [int], "leads":
-  [per-seed lead], "lead": their mean, "lacnet": mean, "baseline": mean, "t": float | None (None with
-  a p: no spread over the seeds), "p": one-sided p | None (one seed), "p_holm": Holm-adjusted p |
-  None (not in the family), "decision": SUPPORTED | NOT_SUPPORTED | NOT_DECIDED | CHOSE, "support":
-  {"interval": [lo, hi], "scenes": int, "instances": int} (mIoU) | {"pairs": int, "good": [LAC-Net,
-  baseline], "wins": int, "losses": int, "objects": int, "p": two-sided sign-test p} (grasps)}``;
+  "trials": [trial count of each source], "later": {method: source digest} (absent when every
+  report is of the run's own code)}``;
+- claim: ``{"id": "heldout/miou_full" | "heldout/miou_occ" | "grasp/<baseline>" (one per grasp
+  baseline, e.g. "grasp/convex-hull") | "novel/miou_full" | "novel/miou_occ", "against": baseline
+  method, "seeds": [int], "leads": [per-seed lead], "lead": their mean, "lacnet": mean, "baseline":
+  mean, "t": float | None (None with a p: no spread over the seeds), "p": one-sided p | None (one
+  seed), "p_holm": Holm-adjusted p | None (not in the family), "decision": SUPPORTED |
+  NOT_SUPPORTED | NOT_DECIDED | CHOSE, "support": {"interval": [lo, hi], "scenes": int,
+  "instances": int} (mIoU) | {"pairs": int, "good": [LAC-Net, baseline], "wins": int, "losses":
+  int, "objects": int, "p": two-sided sign-test p} (grasps)}``;
 - group record (:func:`group_record`): ``{"kind": CHOICE | CONFIRMATION, "seeds": [int], "code":
   {"digests": [source digest | None], "mixed": bool}, "runs": [run figures], "means": {method:
   {metric: [mean, sd]}}, "good_means": {source: [mean, sd]} | None (no grasp replays), "novel":
@@ -56,13 +63,12 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from amodal.demo.job import JOB_NAME, recipe_hash
+from amodal.evaluation.baselines import CONVEX_HULL, GROUND_TRUTH, VISIBLE, honest_baselines, table_order, title
 from amodal.evaluation.compare import bootstrap_difference, holm, paired, paired_t_test, scenes_of, unit_sign_test
 from manifests.errors import InputError
 
-METHODS = {"visible": "visible", "convex-hull": "convex hull", "lacnet": "LAC-Net"}
-BASELINES = ("visible", "convex-hull")
-GRASPS = {"visible": "visible", "convex-hull": "hull", "lacnet": "LAC-Net", "gt-amodal": "GT"}
-GRASP_BASELINES = ("convex-hull", "visible")
+LACNET = "lacnet"
+REQUIRED = (VISIBLE, CONVEX_HULL)  # the baselines every demo folder has reports of
 METRICS = ("miou_full", "miou_occ")
 FIELDS = {"miou_full": "iou_full", "miou_occ": "iou_occ"}
 CODE_FIELDS = ("commit", "dirty", "source_digest", "torch", "numpy", "python")
@@ -103,27 +109,59 @@ def code_of(folder: Path, job: dict) -> dict | None:
     return {field: code.get(field) for field in CODE_FIELDS}
 
 
-def read_run(folder: Path, lacnet: str = "lacnet") -> dict:
+def method_title(name: str) -> str:
+    """A method's short name in tables: ``LAC-Net``, ``GT`` or the baseline's title."""
+    return {LACNET: "LAC-Net", GROUND_TRUTH: "GT"}.get(name) or title(name)
+
+
+def baselines_of(folder: Path, part: str, prefix: str = "") -> list[str]:
+    """The honest baselines with a report ``folder/part/<prefix><name>.json``, ``REQUIRED`` always
+    (a missing one is then named by :func:`report`)."""
+    return [b for b in honest_baselines() if b in REQUIRED or (folder / part / f"{prefix}{b}.json").is_file()]
+
+
+def later_code(reports: dict[str, dict], code: dict | None) -> dict[str, str]:
+    """``{method: source digest}`` of the reports made by other code than the run's ``code``
+    record (none when the run has no record)."""
+    if code is None:
+        return {}
+    digests = {m: (r.get("settings", {}).get("code") or {}).get("source_digest") for m, r in reports.items()}
+    return {m: d for m, d in digests.items() if d and d != code["source_digest"]}
+
+
+def read_run(folder: Path, lacnet: str = LACNET) -> dict:
     """``{"seed", "folder", "recipe", "code", "miou": {method: {metric: value}}, "good": {source:
     count}, "trials": [n, ...], "instances": {method: per-instance rows}, "rows": {source: trials},
-    "heldout_scenes", "grasp_scenes"}`` of one finished demo folder, LAC-Net's reports named
-    ``lacnet``; row keys and scenes are ``(seed, ...)`` so that runs pool."""
-    files = {method: f"{lacnet if method == 'lacnet' else method}.json" for method in (*METHODS, *GRASPS)}
+    "heldout_scenes", "grasp_scenes"}`` (and ``"later"`` where some report is of other code) of one
+    finished demo folder, LAC-Net's reports named ``lacnet``; row keys and scenes are ``(seed, ...)``
+    so that runs pool."""
     job = report(folder, JOB_NAME)
-    seed = job["seed"]
-    evals = {method: report(folder, "eval", files[method]) for method in METHODS}
-    good, trials, rows = {}, set(), {}
-    for source in GRASPS:
-        replay = report(folder, "grasp", files[source])
+    seed, code = job["seed"], code_of(folder, job)
+    files = {m: f"{lacnet if m == LACNET else m}.json" for m in (*honest_baselines(), LACNET, GROUND_TRUTH)}
+    methods = [*baselines_of(folder, "eval"), LACNET]
+    evals = {method: report(folder, "eval", files[method]) for method in methods}
+    good, trials, rows, replays = {}, set(), {}, {}
+    for source in (*baselines_of(folder, "grasp"), LACNET, GROUND_TRUTH):
+        replays[source] = replay = report(folder, "grasp", files[source])
         good[source] = replay["table"]["total"]["Good"]
         trials.add(len(replay["trials"]))
         rows[source] = [{**t, "key": (seed, t["key"])} for t in replay["trials"]]
-    return {"seed": seed, "folder": folder.name, "recipe": recipe_hash(job), "code": code_of(folder, job),
-            "miou": {m: {k: evals[m]["instance"][k] for k in METRICS} for m in METHODS}, "good": good,
-            "trials": sorted(trials), "rows": rows,
-            "instances": {m: [{**r, "key": (seed, r["key"])} for r in evals[m]["per_instance"]] for m in METHODS},
+    later = later_code({**evals, **{m: r for m, r in replays.items() if m != LACNET}}, code)
+    return {"seed": seed, "folder": folder.name, "recipe": recipe_hash(job), "code": code,
+            "miou": {m: {k: evals[m]["instance"][k] for k in METRICS} for m in methods}, "good": good,
+            "trials": sorted(trials), "rows": rows, **({"later": later} if later else {}),
+            "instances": {m: [{**r, "key": (seed, r["key"])} for r in evals[m]["per_instance"]] for m in methods},
             "heldout_scenes": seeded(seed, scenes_of(folder / "data/heldout")),
             "grasp_scenes": seeded(seed, scenes_of(folder / "data/grasp"))}
+
+
+def same_methods(runs: list[dict]) -> None:
+    """InputError unless every run has reports of the same methods and grasp sources."""
+    kinds = {(tuple(sorted(r["miou"])), tuple(sorted(r["good"]))) for r in runs}
+    if len(kinds) > 1:
+        raise InputError("the runs have reports of different baselines (" + "; ".join(
+            f"{r['folder']}: {', '.join(table_order(r['miou']))}, grasps {', '.join(table_order(r['good']))}"
+            for r in runs) + "); add the missing ones with python -m benchmarks.later_baselines FOLDERS")
 
 
 def seeded(seed: int, scenes: dict[str, str]) -> dict[tuple, tuple]:
@@ -193,11 +231,12 @@ def miou_claims(runs: list[dict], where: str) -> list[dict]:
     scenes = {k: v for r in runs for k, v in r["heldout_scenes"].items()}
     claims = []
     for metric in METRICS:
-        if any(r["miou"][m][metric] is None for r in runs for m in METHODS):
+        methods = table_order(runs[0]["miou"])
+        if any(r["miou"][m][metric] is None for r in runs for m in methods):
             continue
-        means = {m: statistics.fmean(r["miou"][m][metric] for r in runs) for m in METHODS}
-        best = max(BASELINES, key=means.get)
-        pairs = paired([row for r in runs for row in r["instances"]["lacnet"]],
+        means = {m: statistics.fmean(r["miou"][m][metric] for r in runs) for m in methods}
+        best = max((m for m in methods if m != LACNET), key=means.get)
+        pairs = paired([row for r in runs for row in r["instances"][LACNET]],
                        [row for r in runs for row in r["instances"][best]], FIELDS[metric])
         units = pairs.units(scenes)
         lo, hi = bootstrap_difference(pairs.a.astype(float), pairs.b.astype(float), units=units)
@@ -212,7 +251,7 @@ def grasp_claims(runs: list[dict]) -> list[dict]:
     with the sign test over the objects of the pooled grasp scenes, each object's views averaged."""
     scenes = {k: v for r in runs for k, v in r["grasp_scenes"].items()}
     claims = []
-    for other in GRASP_BASELINES:
+    for other in sorted(set(runs[0]["good"]) - {LACNET, GROUND_TRUTH}):
         pairs = paired([t for r in runs for t in r["rows"]["lacnet"]],
                        [t for r in runs for t in r["rows"][other]], "outcome")
         a, b = pairs.a == "Good", pairs.b == "Good"
@@ -243,25 +282,30 @@ def decide(claims: list[dict], kind: str) -> list[str]:
 
 def run_figures(run: dict) -> dict:
     """The figures of one run that the results page shows (module docstring)."""
-    return {key: run[key] for key in ("seed", "folder", "recipe", "code", "miou", "good", "trials") if key in run}
+    return {key: run[key] for key in ("seed", "folder", "recipe", "code", "miou", "good", "trials", "later")
+            if key in run}
 
 
 def set_figures(runs: list[dict]) -> dict:
     """``{"seeds", "runs": [run figures], "means": {method: {metric: [mean, sd]}}}`` of a set of runs."""
     return {"seeds": [r["seed"] for r in runs], "runs": [run_figures(r) for r in runs],
-            "means": {m: {k: mean_sd([r["miou"][m][k] for r in runs]) for k in METRICS} for m in METHODS}}
+            "means": {m: {k: mean_sd([r["miou"][m][k] for r in runs]) for k in METRICS}
+                      for m in table_order(runs[0]["miou"])}}
 
 
 def group_record(kind: str, runs: list[dict], novel: list[dict], *, allow_mixed_code: bool = False) -> dict:
     """The record of one group (module docstring): its runs' figures, its claims decided by the
     rule; ``novel``: the novel-shape runs of its seeds that have them (``benchmarks.unseen_classes``)."""
     code = code_check(kind, runs, allow_mixed_code)
+    same_methods(runs)
+    same_methods(novel)
     grasps = all(r["good"] for r in runs)
     claims = miou_claims(runs, HELDOUT) + (grasp_claims(runs) if grasps else []) + (
         miou_claims(novel, NOVEL) if novel else [])
     family = decide(claims, kind)
     return {"kind": kind, **set_figures(runs), "code": code,
-            "good_means": {s: mean_sd([r["good"][s] for r in runs]) for s in GRASPS} if grasps else None,
+            "good_means": {s: mean_sd([r["good"][s] for r in runs]) for s in table_order(runs[0]["good"])}
+            if grasps else None,
             "novel": set_figures(novel) if novel else None, "claims": claims, "family": family}
 
 
@@ -269,23 +313,24 @@ def table(figures: dict) -> str:
     """The markdown table of a set's runs (``set_figures``, or a group record) with a mean +- sd
     row: the recipe and code columns where the runs record them, Good grasps where given."""
     runs, grasps = figures["runs"], figures.get("good_means")
+    methods, sources = table_order(figures["means"]), table_order(grasps or ())
     provenance = "recipe" in runs[0]
     head = ("| seed | " + ("recipe | code | " if provenance else "")
-            + " | ".join(f"{name} full / occ" for name in METHODS.values())
-            + (" | Good: " + " / ".join(GRASPS.values()) if grasps else "") + " |")
-    rows = [head, "|" + "---|" * (len(METHODS) + 1 + 2 * provenance + bool(grasps))]
+            + " | ".join(f"{method_title(m)} full / occ" for m in methods)
+            + (" | Good: " + " / ".join(map(method_title, sources)) if grasps else "") + " |")
+    rows = [head, "|" + "---|" * (len(methods) + 1 + 2 * provenance + bool(grasps))]
     for r in runs:
-        cells = [f"{figure(r['miou'][m]['miou_full'])} / {figure(r['miou'][m]['miou_occ'])}" for m in METHODS]
+        cells = [f"{figure(r['miou'][m]['miou_full'])} / {figure(r['miou'][m]['miou_occ'])}" for m in methods]
         if grasps:
-            cells.append(" / ".join(str(r["good"][s]) for s in GRASPS))
+            cells.append(" / ".join(str(r["good"][s]) for s in sources))
         rows.append(f"| {r['seed']} | " + (f"{r['recipe']} | {code_cell(r['code'])} | " if provenance else "")
                     + " | ".join(cells) + " |")
     cells = []
-    for m in METHODS:
+    for m in methods:
         (f, fs), (o, os_) = (figures["means"][m][k] for k in METRICS)
         cells.append(f"{figure(f)} +- {figure(fs)} / {figure(o)} +- {figure(os_)}")
     if grasps:
-        cells.append(" / ".join(f"{grasps[s][0]:.1f}" for s in GRASPS))
+        cells.append(" / ".join(f"{grasps[s][0]:.1f}" for s in sources))
     rows.append("| mean +- sd | " + ("| | " if provenance else "") + " | ".join(cells) + " |")
     return "\n".join(rows)
 

@@ -5,7 +5,7 @@
 DEMO is a finished ``amodal demo`` folder (its ``segment/checkpoint.pt`` and ``run/checkpoint.pt``);
 PANEL a folder of frames as ``amodal convert rgbd-folder`` reads it. The segmenter is scored
 against the panel's visible labels (recall and precision at IoU >= 0.5, F@.75), LAC-Net and the
-visible and convex-hull baselines on the panel's occluded versions (mIoU full / occ); the
+honest baselines on the panel's occluded versions (mIoU full / occ); the
 tables are printed and the report (``amodal.demo.real_frames.panel_report``) is written as JSON
 to FILE (default DEMO/eval/real-frames.json). The converted and occluded frames go to DIR
 (default: a temporary folder, removed afterwards).

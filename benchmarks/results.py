@@ -37,17 +37,19 @@ from pathlib import Path
 
 from amodal.demo.chain import CHAIN, DETECTED_VISIBLE, TRUTH
 from amodal.demo.job import STAGES_NAME
+from amodal.evaluation.baselines import table_order
 from benchmarks.demo_seeds import (
     ALPHA,
     CHOICE,
     CHOSE,
     GRASP,
-    METHODS,
+    HELDOUT,
     MIN_SEEDS,
     NOT_DECIDED,
     NOVEL,
     GroupSplit,
     group_record,
+    method_title,
     read_run,
     report,
     split_groups,
@@ -62,13 +64,29 @@ FORMAT = "amodal-demo-results"
 RESULTS_BEGIN, RESULTS_END = "<!-- results:begin -->", "<!-- results:end -->"
 REAL_BEGIN, REAL_END = "<!-- real-frames:begin -->", "<!-- real-frames:end -->"
 TARGET_SOURCES = (CHAIN, DETECTED_VISIBLE, TRUTH)
-CLAIMS = {"heldout/miou_full": "held-out mIoU full vs the better baseline",
-          "heldout/miou_occ": "held-out mIoU occ vs the better baseline",
-          "grasp/convex-hull": "Good grasps vs the convex-hull centre",
-          "grasp/visible": "Good grasps vs the visible-mask centre",
-          "novel/miou_full": f"mIoU full on the {NOVEL_SET} vs the better baseline",
-          "novel/miou_occ": f"mIoU occ on the {NOVEL_SET} vs the better baseline"}
-GRASP_NAMES = {"convex-hull": "hull centre", "visible": "visible centre"}
+MIOU_CLAIMS = {"heldout/miou_full": "held-out mIoU full vs the better baseline",
+               "heldout/miou_occ": "held-out mIoU occ vs the better baseline",
+               "novel/miou_full": f"mIoU full on the {NOVEL_SET} vs the better baseline",
+               "novel/miou_occ": f"mIoU occ on the {NOVEL_SET} vs the better baseline"}
+SECTIONS = (HELDOUT, GRASP, NOVEL)  # the order of the claims in a table
+
+
+def grasp_name(baseline: str) -> str:
+    """A grasp baseline's points in words: ``convex hull centre``."""
+    return f"{method_title(baseline)} centre"
+
+
+def claim_label(cid: str) -> str:
+    """A claim id in words: ``held-out mIoU full vs the better baseline``, ``Good grasps vs the
+    visible centre``."""
+    section, _, against = cid.partition("/")
+    return f"Good grasps vs the {grasp_name(against)}" if section == GRASP else MIOU_CLAIMS[cid]
+
+
+def claim_ids(groups: list[dict]) -> list[str]:
+    """The ids of the groups' claims, once each: held-out, grasps, novel set, each as first seen."""
+    ids = list(dict.fromkeys(c["id"] for g in groups for c in g["claims"]))
+    return sorted(ids, key=lambda cid: SECTIONS.index(cid.partition("/")[0]))
 
 
 def raw_figures(folder: Path) -> dict:
@@ -104,7 +122,7 @@ def real_figures(folder: Path) -> dict | None:
                       "occluded": amodal["lacnet"]["occluded_instances"]},
             "segmenter": {k: real["segmenter"]["panel"][k]
                           for k in ("hits", "labels", "detections", "recall", "precision", "f75")},
-            "amodal": {m: {k: amodal[m][k] for k in ("miou_full", "miou_occ")} for m in METHODS}}
+            "amodal": {m: {k: amodal[m][k] for k in ("miou_full", "miou_occ")} for m in amodal}}
 
 
 def collect(folders: list[Path], split: GroupSplit, *, lacnet: str = "lacnet",
@@ -181,18 +199,19 @@ def claim_line(claim: dict, rule: dict) -> str:
     """One claim of a group: its figures, its verdict and its supporting figures."""
     s, against = claim["support"], claim["against"]
     if claim["id"].startswith(GRASP):
-        name = GRASP_NAMES[against]
+        name = grasp_name(against)
         head = (f"LAC-Net {claim['lacnet']:.1f} vs {name} {claim['baseline']:.1f} Good per seed, "
                 f"difference {seed_test(claim)}")
         support = (f"{s['good'][0]} vs {s['good'][1]} Good of {s['pairs']} paired trials; per object of a scene "
                    f"({s['objects']}), LAC-Net ahead on {s['wins']}, {name} on {s['losses']}, "
                    f"sign test p = {s['p']:.3g}")
     else:
-        head = f"LAC-Net {claim['lacnet']:.1f} vs {METHODS[against]} {claim['baseline']:.1f}, lead {seed_test(claim)}"
+        head = (f"LAC-Net {claim['lacnet']:.1f} vs {method_title(against)} {claim['baseline']:.1f}, "
+                f"lead {seed_test(claim)}")
         lo, hi = s["interval"]
         support = (f"pooled lead 95 % interval {lo:+.1f} to {hi:+.1f} resampling {s['scenes']} scenes "
                    f"({s['instances']} instances)")
-    return (f"- {CLAIMS[claim['id']]}: {head}: **{verdict(claim, rule)}**. Supporting figure, deciding nothing: "
+    return (f"- {claim_label(claim['id'])}: {head}: **{verdict(claim, rule)}**. Supporting figure, deciding nothing: "
             f"{support}")
 
 
@@ -200,7 +219,7 @@ def family_line(group: dict) -> str:
     """Which claims Holm's correction of the group ran over."""
     if not group["family"]:
         return "No claim is decided over these seeds, so Holm's correction has no family here."
-    names = "; ".join(CLAIMS[c] for c in group["family"])
+    names = "; ".join(map(claim_label, group["family"]))
     return f"Holm's family of these seeds ({len(group['family'])} claims): {names}."
 
 
@@ -213,6 +232,20 @@ def code_line(group: dict) -> str:
     if digests == ["code not recorded"]:
         return "Code: not recorded for these runs (made before the demo recorded it)."
     return f"Code: every run of source digest {digests[0]} (per run in the table)."
+
+
+def later_lines(group: dict) -> list[str]:
+    """The reports of the group's runs made afterwards by other code (``benchmarks.later_baselines``:
+    a baseline registered after the runs, scored on their own scenes), a paragraph; none when none."""
+    later = {}
+    for r in group["runs"]:
+        for method, digest in r.get("later", {}).items():
+            later.setdefault((method, digest.removeprefix("sha256:")[:12]), []).append(str(r["seed"]))
+    if not later:
+        return []
+    return ["Reports made after the runs, by other code, from the runs' own scenes and checkpoints: " + "; ".join(
+        f"{method_title(m)} of seeds {', '.join(seeds)} (source digest {d})" for (m, d), seeds in later.items())
+        + ".", ""]
 
 
 def heading(group: dict) -> str:
@@ -277,18 +310,19 @@ def real_section(runs: list[dict]) -> list[str]:
                 "DEMO PANEL` on a finished folder, makes it).", ""]
     panels = {json.dumps(r["real"]["panel"], sort_keys=True) for r in measured}
     panel = measured[0]["real"]["panel"]
+    methods = table_order(m for m in measured[0]["real"]["amodal"] if all(m in r["real"]["amodal"] for r in measured))
     lines = [f"The panel: {panel['frames']} real RGB-D frames, {panel['objects']} labelled objects"
              + ("" if len(panels) == 1 else " (the seeds' panels differ: see results.json)")
              + f"; its occluded versions (`amodal occlude`): {panel['occluded_images']} images, "
              f"{panel['occluded_instances']} instances of which {panel['occluded']} covered. {panel['labels']} "
              "The segmenter is matched to the labels at visible IoU >= 0.5; LAC-Net is fed the labels as visible "
              "masks. These figures decide no claim: a panel this size is for looking at.", "",
-             f"| seed | {SEGMENTER_HEAD} | " + " | ".join(f"{name} full / occ" for name in METHODS.values()) + " |",
-             "|---|---|---|---|" + "---|" * len(METHODS)]
+             f"| seed | {SEGMENTER_HEAD} | " + " | ".join(f"{method_title(m)} full / occ" for m in methods) + " |",
+             "|---|---|---|---|" + "---|" * len(methods)]
     for r in measured:
         amodal = r["real"]["amodal"]
         lines.append(f"| {r['seed']} | {segmenter_cells(r['real'])} | "
-                     + " | ".join(f"{amodal[m]['miou_full']:.1f} / {amodal[m]['miou_occ']:.1f}" for m in METHODS)
+                     + " | ".join(f"{amodal[m]['miou_full']:.1f} / {amodal[m]['miou_occ']:.1f}" for m in methods)
                      + " |")
     return lines + [""]
 
@@ -314,7 +348,7 @@ def notes_lines(group: dict, notes: dict) -> list[str]:
 def group_section(group: dict, rule: dict, notes: dict) -> list[str]:
     """The page's section of one group of seeds."""
     claims = [claim_line(c, rule) for c in group["claims"] if not c["id"].startswith(NOVEL)]
-    return [f"## {heading(group)}", "", code_line(group), "",
+    return [f"## {heading(group)}", "", code_line(group), "", *later_lines(group),
             "Held-out scenes (unseen instances of the 14 training classes among them), ground-truth visible "
             "masks: mIoU full / occ, and Good grasps of the single-object foam scenes:", "", table(group), "",
             *claims, "", family_line(group), "", f"### The {NOVEL_SET}", "", *novel_section(group, rule),
@@ -329,9 +363,9 @@ def rule_text(record: dict) -> str:
     return (f"Every claim is decided by one rule: the {rule['test']} of LAC-Net's per-seed leads (mIoU: its lead "
             "over the baseline better by mean over the group's seeds, in points; Good grasps: its Good count less "
             "the baseline's on the same trials), with Holm's correction over the claims of one group of seeds "
-            "(the family, named under each group: the held-out mIoU full and occ, the Good grasps against the "
-            f"hull centre and against the visible centre, and the mIoU full and occ on the {NOVEL_SET} where "
-            f"measured); a claim is **supported** at Holm-adjusted p < {rule['alpha']}. A confirmation group "
+            "(the family, named under each group: the held-out mIoU full and occ, the Good grasps against each "
+            f"baseline's centre, and the mIoU full and occ on the {NOVEL_SET} where measured); a claim is "
+            f"**supported** at Holm-adjusted p < {rule['alpha']}. A confirmation group "
             f"needs at least {rule['min_seeds']} seeds to decide anything. The seeds that chose the recipe "
             f"({choice}) get the same figures and p-values, but they chose it and cannot confirm it. Supporting "
             "figures, which decide nothing: the 95 % bootstrap interval of the pooled mIoU lead resampling scenes "
@@ -371,17 +405,17 @@ def readme_block(record: dict) -> str:
             f"confirmation group decides nothing below {rule['min_seeds']} seeds, and the seeds that chose the "
             "recipe cannot confirm it ([the rule, the supporting figures and every table](docs/RESULTS.md)).",
             "", head, "|---|" + "---|" * len(groups)]
-    for cid, label in CLAIMS.items():
+    for cid in claim_ids(groups):
         cells = []
         for g in groups:
             c = next((c for c in g["claims"] if c["id"] == cid), None)
             if c is None:
                 cells.append("not measured")
                 continue
-            against = GRASP_NAMES[c["against"]] if cid.startswith(GRASP) else METHODS[c["against"]]
+            against = grasp_name(c["against"]) if cid.startswith(GRASP) else method_title(c["against"])
             cells.append(f"{c['lacnet']:.1f} vs {against} {c['baseline']:.1f}, "
                          f"{c['lead']:+.1f}: **{verdict(c, rule)}**")
-        rows.append(f"| {label} | " + " | ".join(cells) + " |")
+        rows.append(f"| {claim_label(cid)} | " + " | ".join(cells) + " |")
     return "\n".join(rows + [""])
 
 

@@ -1,4 +1,4 @@
-"""LAC-Net on shapes no training scene has, against both baselines: the held-out scenes of the demo
+"""LAC-Net on shapes no training scene has, against the baselines: the held-out scenes of the demo
 hold unseen *instances* of its 14 training classes (the ``paper`` group, ``datagen.shapes.CLASSES``:
 meshes no training scene has, of classes it has); this set holds objects of none of those classes,
 PyBullet's duck and teddy bear (one mesh each) and its random blobs (a thousand meshes), buried as
@@ -8,11 +8,13 @@ the demo's held-out scenes are. PyBullet's mug is not among them: mug and cup ar
 
 For each finished ``amodal demo`` folder it generates ``DEMO/data/novel`` (``--scenes`` scenes of
 the demo's plan, two views each, seed S + 7, classes ``NOVEL_CLASSES``; made once), evaluates the
-visible mask, its convex hull and the demo's LAC-Net checkpoint on it (``DEMO/eval/novel-*.json``,
-reused while they record the same inputs) and prints held-out mIoU full / occ per seed and the
-set's census: per class the meshes, the objects (each counted once per scene, however many views
-show it) and the scenes that hold one. The claims over seeds are decided on the results page
-(``python -m benchmarks.results``), with the held-out claims of the same seeds as one family.
+honest baselines (the visible mask, its convex hull, the hull cut by depth) and the demo's
+LAC-Net checkpoint on it (``DEMO/eval/novel-*.json``, reused while they record the same inputs;
+a baseline registered after a folder's set was made is scored alone) and prints held-out mIoU
+full / occ per seed and the set's census: per class the meshes, the objects (each counted once
+per scene, however many views show it) and the scenes that hold one. The claims over seeds are
+decided on the results page (``python -m benchmarks.results``), with the held-out claims of the
+same seeds as one family.
 """
 from __future__ import annotations
 
@@ -27,15 +29,17 @@ from amodal.demo.job import JOB_NAME
 from amodal.demo.plan import DemoPlan
 from amodal.demo.stages import generate
 from amodal.evaluation import evaluate
+from amodal.evaluation.baselines import honest_baselines
 from amodal.evaluation.compare import scenes_of
 from amodal.evaluation.reuse import cached, made_from
 from amodal.predictors import resolve
-from benchmarks.demo_seeds import METHODS, METRICS, report, seeded, set_figures, table
+from benchmarks.demo_seeds import LACNET, METRICS, baselines_of, report, seeded, set_figures, table
 from manifests.errors import InputError
 
 NOVEL_CLASSES = ("duck", "teddy", "blob")
 NOVEL_SET = "shapes no training scene has"
 NOVEL_KINDS = "PyBullet's duck and teddy bear (one mesh each) and its random blobs (a thousand meshes)"
+NOVEL_DATA = "data/novel"  # the set's folder in a demo folder
 SEED_OFFSET = 7  # the novel set's scenes: a seed of its own beside the demo's S, S + 1, S + 2
 
 
@@ -45,13 +49,21 @@ def demo_plan(folder: Path) -> DemoPlan:
     return DemoPlan(**{k: tuple(v) if isinstance(v, list) else v for k, v in plan.items()})
 
 
-def make_novel(folder: Path, scenes: int) -> None:
+def make_novel(folder: Path, scenes: int) -> Path:
     """Generate and evaluate the novel-shape set of ``folder`` (module docstring); each part made
     once, reports reused while they record the same inputs."""
     seed = report(folder, JOB_NAME)["seed"]
-    novel = generate(folder / "data/novel", demo_plan(folder), seed=seed + SEED_OFFSET, scenes=scenes,
+    novel = generate(folder / NOVEL_DATA, demo_plan(folder), seed=seed + SEED_OFFSET, scenes=scenes,
                      instances="all", classes=NOVEL_CLASSES)
-    methods = {"visible": "visible", "convex-hull": "convex-hull", "lacnet": str(folder / "run/checkpoint.pt")}
+    score_novel(folder)
+    return novel
+
+
+def score_novel(folder: Path) -> None:
+    """Evaluate the honest baselines and the demo's LAC-Net on the novel-shape set of ``folder``
+    (``DEMO/eval/novel-<method>.json``), each report reused while it records the same inputs."""
+    novel = folder / NOVEL_DATA
+    methods = {**{name: name for name in honest_baselines()}, LACNET: str(folder / "run/checkpoint.pt")}
     for name, method in methods.items():
         cached(folder / f"eval/novel-{name}.json", resolve(method), made_from(novel),
                lambda p, n=name: evaluate(novel, p, name=n))
@@ -83,17 +95,18 @@ def novel_run(folder: Path) -> dict:
     ``benchmarks.demo_seeds`` (``seed``, ``miou``, ``instances``, ``heldout_scenes``; no grasps),
     with the set's :func:`census`; InputError for a set holding a class not of ``NOVEL_CLASSES``."""
     seed = report(folder, JOB_NAME)["seed"]
-    novel = folder / "data/novel"
+    novel = folder / NOVEL_DATA
     counts = census(novel)
     other = sorted(set(counts["classes"]) - set(NOVEL_CLASSES))
     if other:
         raise InputError(f"{novel}: holds {', '.join(other)}, not of the set's classes ({', '.join(NOVEL_CLASSES)}); "
                          f"delete it and {folder}/eval/novel-*.json, and make it again with "
                          "python -m benchmarks.unseen_classes")
-    evals = {m: report(folder, "eval", f"novel-{m}.json") for m in METHODS}
+    methods = [*baselines_of(folder, "eval", "novel-"), LACNET]
+    evals = {m: report(folder, "eval", f"novel-{m}.json") for m in methods}
     return {"seed": seed, "good": {}, "census": counts,
-            "miou": {m: {k: evals[m]["instance"][k] for k in METRICS} for m in METHODS},
-            "instances": {m: [{**r, "key": (seed, r["key"])} for r in evals[m]["per_instance"]] for m in METHODS},
+            "miou": {m: {k: evals[m]["instance"][k] for k in METRICS} for m in methods},
+            "instances": {m: [{**r, "key": (seed, r["key"])} for r in evals[m]["per_instance"]] for m in methods},
             "heldout_scenes": seeded(seed, scenes_of(novel))}
 
 

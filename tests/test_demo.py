@@ -161,3 +161,23 @@ def test_the_novel_class_set_and_the_results_page_come_from_the_demo_folder(quic
     text = page.read_text()
     assert "### The shapes no training scene has" in text and f"{lacnet['miou_full']:.1f}" in text
     assert text.count("## ") >= 4 and "Not measured" not in text
+
+
+def test_a_baseline_added_later_gets_the_demo_s_reports_of_it_and_nothing_else_changes(quick_demo, capsys):
+    from benchmarks import later_baselines
+    out = quick_demo
+    made = {name: json.loads((out / name).read_text()) for name in
+            ("eval/convex-hull-depth.json", "grasp/convex-hull-depth.json")}
+    for name in made:
+        (out / name).unlink()
+    kept = {p: p.stat().st_mtime_ns for pattern in later_baselines.REPORTS for p in out.glob(pattern)}
+    assert later_baselines.main([str(out)]) == 0
+    assert capsys.readouterr().out == f"{out}: eval/convex-hull-depth.json, grasp/convex-hull-depth.json\n"
+    for name, report in made.items():
+        again = json.loads((out / name).read_text())
+        assert again.get("instance", again.get("table")) == report.get("instance", report.get("table"))
+    assert {p: p.stat().st_mtime_ns for p in kept} == kept
+    assert later_baselines.main([str(out)]) == 0
+    assert "every baseline already has its reports" in capsys.readouterr().out
+    assert later_baselines.main([str(out / "data")]) == 2
+    assert "no report.md; is it a finished `amodal demo --out` folder?" in capsys.readouterr().err

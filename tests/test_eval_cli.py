@@ -63,7 +63,8 @@ def test_checkpoint_that_does_not_load(manifest, tmp_path, capsys):
 
 def test_unknown_method(manifest, capsys):
     assert main(["eval", str(manifest), "--method", "missing.pt"]) == 2
-    assert "--method 'missing.pt': neither a baseline (visible, convex-hull, gt-amodal)" in one_error_line(capsys)
+    assert ("--method 'missing.pt': neither a baseline (visible, convex-hull, convex-hull-depth, gt-amodal)"
+            in one_error_line(capsys))
 
 
 def test_any_callable_scores_like_the_baseline_of_the_same_masks(manifest, tmp_path, capsys):

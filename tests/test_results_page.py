@@ -164,3 +164,45 @@ def test_a_novel_set_holding_a_training_class_is_refused(tmp_path):
     with pytest.raises(InputError, match="data/novel: holds pybullet_mug, not of the set's classes"):
         results.collect([folder], GroupSplit(choice_seeds=(0,)))
     assert json.loads((folder / "eval/novel-lacnet.json").read_text())["instance"]["miou_full"] == 81.0
+
+
+def add_depth_cut_reports(folder, *, full: float, occ: float, good: int, code: dict | None = None) -> None:
+    """The held-out and grasp reports of the depth-cut hull in a fixture folder, as
+    ``benchmarks.later_baselines`` writes them (made by the code ``code`` where given)."""
+    from results_fixtures import evaluation, heldout_keys, replay, write
+    settings = {"settings": {"code": code}} if code else {}
+    write(folder / "eval/convex-hull-depth.json", {**evaluation(full, occ, heldout_keys()), **settings})
+    write(folder / "grasp/convex-hull-depth.json", {**replay(good), **settings})
+
+
+def test_a_baseline_added_later_is_compared_with_and_named_with_the_code_that_scored_it(tmp_path):
+    later = {**CODE, "source_digest": "sha256:" + "c" * 64}
+    folders = [demo_folder(tmp_path, s, code=CODE) for s in (811, 823)]
+    for folder in folders:  # stronger than both on mIoU full (71 > 70): LAC-Net's lead there is +1, not +2
+        add_depth_cut_reports(folder, full=71.0, occ=19.0, good=4, code=later)
+    record = results.collect(folders, GroupSplit(choice_seeds=()))
+    claims = {c["id"]: c for c in record["groups"][0]["claims"]}
+    assert list(claims) == ["heldout/miou_full", "heldout/miou_occ", "grasp/convex-hull", "grasp/convex-hull-depth",
+                            "grasp/visible"]
+    assert claims["heldout/miou_full"]["against"] == "convex-hull-depth" and claims["heldout/miou_full"]["leads"] == [
+        1.0, 1.0]
+    assert claims["heldout/miou_occ"]["against"] == "convex-hull"  # 20 > 19: the plain hull stays the better one
+    assert claims["grasp/convex-hull-depth"]["leads"] == [1, 1]
+    page = results.page(record)
+    assert "| depth-cut hull full / occ | LAC-Net full / occ | Good: visible / convex hull / depth-cut hull / " \
+           "LAC-Net / GT |" in page
+    assert ("Reports made after the runs, by other code, from the runs' own scenes and checkpoints: depth-cut hull "
+            "of seeds 811, 823 (source digest cccccccccccc).") in page
+    assert "| Good grasps vs the depth-cut hull centre | 5.0 vs depth-cut hull centre 4.0, +1.0" in \
+        results.readme_block(record)
+    own = demo_folder(tmp_path / "own", 811, code=CODE)
+    add_depth_cut_reports(own, full=71.0, occ=19.0, good=4, code=CODE)
+    assert "Reports made after the runs" not in results.page(results.collect([own], GroupSplit(choice_seeds=())))
+
+
+def test_runs_with_reports_of_different_baselines_are_refused(tmp_path):
+    folders = [demo_folder(tmp_path, s) for s in (811, 823)]
+    add_depth_cut_reports(folders[0], full=71.0, occ=19.0, good=4)
+    with pytest.raises(InputError, match="demo-811: visible, convex-hull, convex-hull-depth, lacnet, .*demo-823: "
+                                         "visible, convex-hull, lacnet, .*python -m benchmarks.later_baselines"):
+        results.collect(folders, GroupSplit(choice_seeds=()))

@@ -9,8 +9,9 @@ def register(sub: argparse._SubParsersAction) -> None:
     parser = sub.add_parser(
         "demo", help="run the whole pipeline end to end and write DIR/report.md",
         description="Generate foam scenes, train LAC-Net (cpu-small preset), evaluate it against the "
-                    "visible and convex-hull baselines on held-out scenes, replay grasps with "
-                    "visible, convex-hull, LAC-Net and ground-truth amodal grasp points, and write DIR/report.md "
+                    "baselines (the visible mask, its convex hull, the hull cut by depth) on held-out scenes, "
+                    "replay grasps with the baselines', LAC-Net's and the ground truth's amodal grasp points, "
+                    "and write DIR/report.md "
                     "with tables and figures. About 20 minutes on 2 AVX2-only CPU cores, less with AMX "
                     "(--quick: about 1); after the first minute of training the log estimates the time "
                     "left. DIR holds one demo job "

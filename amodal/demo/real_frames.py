@@ -1,7 +1,8 @@
 """The demo's models on real frames: its segmenter on a panel of real RGB-D frames with rough
-visible labels, and its LAC-Net against the visible and convex-hull baselines on the panel's
-occluded versions (``amodal occlude``). ``python -m benchmarks.real_frames`` and ``amodal demo
---real PANEL`` both report :func:`panel_report` (docs/REAL_FRAMES.md).
+visible labels, and its LAC-Net against the honest baselines (the visible mask, its convex hull, the
+hull cut by depth) on the panel's occluded versions (``amodal occlude``). ``python -m
+benchmarks.real_frames`` and ``amodal demo --real PANEL`` both report :func:`panel_report`
+(docs/REAL_FRAMES.md).
 
 The panel is a folder as ``amodal convert rgbd-folder`` reads it; the demo folder holds the
 checkpoints ``run/checkpoint.pt`` (LAC-Net) and ``segment/checkpoint.pt`` (the segmenter).
@@ -21,9 +22,10 @@ Report (a JSON-ready dict, scores in percent, ``null`` where there was nothing t
   ``recall``, ``precision``: Hungarian on visible IoU, a hit at IoU >= 0.5, and ``f75``, the
   project's F@.75 of ``amodal.evaluation.metrics.match_prf``), and ``panel``: the counts summed,
   recall and precision of the sums, F@.75 the mean over frames (as ``amodal segment eval``);
-- ``amodal``: ``{method: {instances, occluded_instances, miou_full, miou_occ}}`` for ``visible``,
-  ``convex-hull`` and ``lacnet``, the per-instance protocol of ``amodal.evaluation.evaluate`` fed
-  the ground-truth visible masks of the occluded versions.
+- ``amodal``: ``{method: {instances, occluded_instances, miou_full, miou_occ}}`` for each honest
+  baseline (``amodal.evaluation.baselines.honest_baselines``) and ``lacnet``, in that order, the
+  per-instance protocol of ``amodal.evaluation.evaluate`` fed the ground-truth visible masks of the
+  occluded versions.
 """
 from __future__ import annotations
 
@@ -46,7 +48,6 @@ LACNET_CHECKPOINT = "run/checkpoint.pt"
 SEGMENTER_CHECKPOINT = "segment/checkpoint.pt"
 OCCLUSION = {"cover": (0.2, 0.5), "per_object": 2, "seed": 0}  # the occluded versions the report scores
 COUNTS = ("labels", "detections", "hits")
-METHODS = (*honest_baselines(), "lacnet")  # in the order the tables show them
 LABELS_HEADING = "How the labels were made"
 REPORT = "eval/real-frames.json"  # where a demo folder keeps its report
 

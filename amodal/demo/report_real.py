@@ -3,8 +3,8 @@ tables of :func:`amodal.demo.real_frames.panel_report`, with the panel's size an
 were made beside them."""
 from __future__ import annotations
 
-from amodal.demo.real_frames import METHODS
 from amodal.demo.report_tables import EVAL_NAMES, pct
+from amodal.evaluation.baselines import table_order
 
 
 def segmenter_table(segmenter: dict) -> str:
@@ -18,9 +18,10 @@ def segmenter_table(segmenter: dict) -> str:
 
 
 def amodal_table(amodal: dict) -> str:
-    """One row per method (in :data:`METHODS` order): instances, occluded instances, mIoU full and occ."""
+    """One row per method of the report (the baselines, then LAC-Net): instances, occluded
+    instances, mIoU full and occ."""
     lines = ["| method | instances | occluded | mIoU full | mIoU occ |", "|---|---|---|---|---|"]
-    for name in METHODS:
+    for name in table_order(amodal):
         s = amodal[name]
         lines.append(f"| {EVAL_NAMES.get(name, name)} | {s['instances']} | {s['occluded_instances']} | "
                      f"{pct(s['miou_full'])} | {pct(s['miou_occ'])} |")

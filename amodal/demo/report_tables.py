@@ -4,13 +4,12 @@ from __future__ import annotations
 
 from dataclasses import fields
 
-from amodal.evaluation.baselines import CONVEX_HULL, GROUND_TRUTH, VISIBLE
+from amodal.evaluation.baselines import CONVEX_HULL, CONVEX_HULL_DEPTH, GROUND_TRUTH, TITLES, VISIBLE, title
 
 GRASP_NAMES = {VISIBLE: "visible-mask centre", CONVEX_HULL: "convex-hull centre",
-               "lacnet": "LAC-Net amodal centre",
+               CONVEX_HULL_DEPTH: f"{title(CONVEX_HULL_DEPTH)} centre", "lacnet": "LAC-Net amodal centre",
                GROUND_TRUTH: "ground-truth amodal centre"}
-EVAL_NAMES = {VISIBLE: "visible (baseline)", CONVEX_HULL: "convex hull (baseline)",
-              "lacnet": "LAC-Net (cpu-small)"}
+EVAL_NAMES = {**{name: f"{title(name)} (baseline)" for name in TITLES}, "lacnet": "LAC-Net (cpu-small)"}
 
 
 PLAN_LABELS = {"train_scenes": "training scenes", "heldout_scenes": "held-out scenes", "views": "views per scene",

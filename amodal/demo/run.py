@@ -9,8 +9,7 @@ from amodal.demo.plan import FULL, FULL_CHAIN, FULL_ESTIMATE, QUICK, QUICK_CHAIN
 from amodal.demo.real_frames import check_panel, demo_panel_report
 from amodal.demo.replays import GraspJob, replay_jobs
 from amodal.demo.report import write_report
-from amodal.demo.stages import evaluate_lacnet, generate, scene_data, train
-from amodal.evaluation.baselines import honest_baselines
+from amodal.demo.stages import baseline_evals, evaluate_lacnet, generate, scene_data, train
 from amodal.evaluation.reuse import cached, made_from
 from amodal.runtime import package_version
 
@@ -19,7 +18,7 @@ def run_demo(out: str | Path, *, quick: bool = False, seed: int = 0, real: str |
     """Run every stage into ``out``, scoring the models on the real frames of the folder ``real``
     too when given (``amodal.demo.real_frames``); returns the path of ``report.md``."""
     from amodal.browse import SiteConfig, build_site
-    from amodal.evaluation import GROUND_TRUTH, evaluate
+    from amodal.evaluation import GROUND_TRUTH
     from amodal.predictors import resolve
     out = Path(out)
     if real is not None:
@@ -36,12 +35,9 @@ def run_demo(out: str | Path, *, quick: bool = False, seed: int = 0, real: str |
     clock.stage("[2/6] training LAC-Net (cpu-small, %d steps at %dx%d)", plan.steps, plan.size, plan.size)
     checkpoint = train(out / "run", train_m, heldout_m, plan, estimate, seed=seed)
     clock.stage("[3/6] evaluating on the held-out scenes")
-    baselines = honest_baselines()
-    inputs = made_from(heldout_m)
-    evals = {name: cached(out / f"eval/{name}.json", resolve(name), inputs,
-                          lambda p, m=name: evaluate(heldout_m, p, name=m))
-             for name in baselines}
-    evals["lacnet"] = cached(out / "eval/lacnet.json", resolve(str(checkpoint)), inputs,
+    evals = baseline_evals(out, heldout_m)
+    baselines = list(evals)
+    evals["lacnet"] = cached(out / "eval/lacnet.json", resolve(str(checkpoint)), made_from(heldout_m),
                              lambda p: evaluate_lacnet(heldout_m, p, checkpoint, out / "eval/lacnet-predictions"))
     clock.stage("[4/6] replaying grasps on single-object foam scenes")
     sources = {**{name: name for name in baselines}, "lacnet": str(checkpoint), GROUND_TRUTH: GROUND_TRUTH}

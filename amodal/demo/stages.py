@@ -25,7 +25,8 @@ def generate(out: Path, plan: DemoPlan, *, seed: int, scenes: int, single: bool 
     the object-instance pool (``datagen.assets.POOLS``); ``classes`` as ``amodal generate
     --classes`` takes them (the 14 paper classes by default). A folder that holds another
     generation job is an InputError (``manifests.jobs``), as for ``amodal generate``."""
-    from datagen.pipeline import GenerateConfig, run
+    from datagen.config import GenerateConfig
+    from datagen.pipeline import run
     config = GenerateConfig(scenes=scenes, views=1 if single else plan.views, seed=seed,
                             width=plan.width, height=plan.height,
                             objects_per_scene=(1, 1) if single else plan.objects,
@@ -84,3 +85,16 @@ def evaluate_lacnet(heldout: Path, predictor: Predictor, checkpoint: Path, predi
     from amodal.evaluation.saved import evaluate_saving
     shutil.rmtree(predictions, ignore_errors=True)
     return evaluate_saving(heldout, predictor, predictions, name=str(checkpoint))
+
+
+def baseline_evals(out: Path, heldout: Path) -> dict[str, dict]:
+    """``{baseline: report}``: every honest baseline's evaluation on the held-out scenes, each kept
+    as ``out/eval/<baseline>.json`` and reused while it records the same inputs."""
+    from amodal.evaluation import evaluate
+    from amodal.evaluation.baselines import honest_baselines
+    from amodal.evaluation.reuse import cached, made_from
+    from amodal.predictors import resolve
+    inputs = made_from(heldout)
+    return {name: cached(out / f"eval/{name}.json", resolve(name), inputs,
+                         lambda p, m=name: evaluate(heldout, p, name=m))
+            for name in honest_baselines()}

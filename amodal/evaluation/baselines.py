@@ -4,7 +4,8 @@ Each is ``(sample, visible_masks) -> amodal_masks``: ``visible_masks`` (N, H, W)
 visible mask fed for each of the sample's N instances (row k = instance k); the result is
 (N, H, W) bool. ``BASELINES`` (a :class:`manifests.registry.Registry`) names the baselines every
 command accepts (``--method``, ``--masks``) and the demo compares with: register a predictor there
-to add one; the first sentence of its docstring is its ``--help`` text (:func:`baseline_help`).
+to add one; the first sentence of its docstring is its ``--help`` text (:func:`baseline_help`), and
+``TITLES`` holds the short name tables show for it.
 """
 from __future__ import annotations
 
@@ -18,7 +19,9 @@ from manifests.registry import Registry
 
 VISIBLE = "visible"
 CONVEX_HULL = "convex-hull"
+CONVEX_HULL_DEPTH = "convex-hull-depth"
 GROUND_TRUTH = "gt-amodal"
+DEPTH_TOLERANCE_M = 0.02  # how far behind the object's nearest visible pixel a hidden part of it may lie
 
 
 def visible(sample: Sample, visible_masks: np.ndarray) -> np.ndarray:
@@ -37,6 +40,36 @@ def convex_hull(sample: Sample, visible_masks: np.ndarray) -> np.ndarray:
     return out.astype(bool) | masks
 
 
+def depth_cut(sample: Sample, visible_masks: np.ndarray, amodal_masks: np.ndarray, *,
+              tolerance: float = DEPTH_TOLERANCE_M) -> np.ndarray:
+    """``amodal_masks`` less each pixel beyond its visible mask where the sample's depth is valid
+    and farther than the object's nearest visible pixel (of valid depth) plus ``tolerance`` metres:
+    an object cannot be hidden where the camera sees something behind it."""
+    depth = np.nan_to_num(np.asarray(sample.depth, dtype=np.float32))
+    out = np.array(amodal_masks, dtype=bool)
+    for k, visible_mask in enumerate(np.asarray(visible_masks, dtype=bool)):
+        seen = visible_mask & (depth > 0)
+        extra = out[k] & ~visible_mask
+        if not seen.any() or not extra.any():
+            continue
+        rows, cols = np.nonzero(seen | extra)  # the nearest seen pixel of a pixel here lies here too
+        box = np.s_[rows.min():rows.max() + 1, cols.min():cols.max() + 1]
+        _, labels = cv2.distanceTransformWithLabels((~seen[box]).view(np.uint8), cv2.DIST_L2, 5,
+                                                    labelType=cv2.DIST_LABEL_PIXEL)
+        label_depth = np.zeros(int(labels.max()) + 1, dtype=np.float32)
+        label_depth[labels[seen[box]]] = depth[box][seen[box]]  # a seen pixel is its own nearest
+        behind = extra[box] & (depth[box] > label_depth[labels] + tolerance)
+        out[k][box] &= ~behind
+    return out
+
+
+def convex_hull_depth(sample: Sample, visible_masks: np.ndarray) -> np.ndarray:
+    """Amodal = the convex hull less the pixels where the depth shows something behind the object.
+    A hull pixel outside the visible mask is dropped where its depth is farther than the object's
+    nearest visible pixel plus ``DEPTH_TOLERANCE_M`` (:func:`depth_cut`)."""
+    return depth_cut(sample, visible_masks, convex_hull(sample, visible_masks))
+
+
 def ground_truth(sample: Sample, visible_masks: np.ndarray) -> np.ndarray:
     """Amodal = the sample's ground truth, what a perfect model gives: every score 100."""
     if np.shape(visible_masks) != sample.amodal_masks.shape:
@@ -48,13 +81,30 @@ def ground_truth(sample: Sample, visible_masks: np.ndarray) -> np.ndarray:
 BASELINES: Registry[Predictor] = Registry("baseline")
 BASELINES.register(VISIBLE, visible)
 BASELINES.register(CONVEX_HULL, convex_hull)
+BASELINES.register(CONVEX_HULL_DEPTH, convex_hull_depth)
 BASELINES.register(GROUND_TRUTH, ground_truth)
+
+TITLES = {VISIBLE: "visible", CONVEX_HULL: "convex hull", CONVEX_HULL_DEPTH: "depth-cut hull"}
+
+
+def title(name: str) -> str:
+    """The short name of a baseline in tables (``TITLES``; a plug-in's own name where it has none)."""
+    return TITLES.get(name, name)
 
 
 def honest_baselines() -> list[str]:
     """The baselines that see only the visible masks (every one but the ground truth), in
     registration order: the methods the demo compares LAC-Net with."""
     return [name for name in BASELINES if name != GROUND_TRUTH]
+
+
+def table_order(names) -> list[str]:
+    """``names`` with the honest baselines first, in registration order, then the others as given
+    (LAC-Net) and the ground truth last: the order tables show methods in, whatever order a JSON
+    file kept them in."""
+    names, honest = list(names), honest_baselines()
+    return ([n for n in honest if n in names] + [n for n in names if n not in honest and n != GROUND_TRUTH]
+            + [GROUND_TRUTH] * (GROUND_TRUTH in names))
 
 
 def baseline_help(name: str) -> str:
