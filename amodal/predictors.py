@@ -14,7 +14,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from amodal.evaluation import BASELINES, Predictor
-from amodal.evaluation.baselines import baseline_help
+from amodal.evaluation.baselines import DepthCut, baseline_help
 from manifests.errors import InputError
 from manifests.registry import Registry
 
@@ -27,12 +27,15 @@ GRASP_FLIP_AVERAGE = False
 @dataclass(frozen=True)
 class PredictorOptions:
     """How a loaded model predicts: it runs on ``device``, crops each instance by ``crop_box``
-    (``lacnet.crop_box.CROP_BOXES``) and averages with the mirror image as ``flip_average`` says
-    (None: as its checkpoint says). Baselines ignore them."""
+    (``lacnet.crop_box.CROP_BOXES``), averages with the mirror image as ``flip_average`` says
+    (None: as its checkpoint says) and, with ``depth_cut``, drops what the depth shows behind each
+    object (``amodal.evaluation.baselines.DepthCut``). Baselines ignore them (``convex-hull-depth``
+    is the hull cut so)."""
 
     crop_box: str = "visible"
     device: str = "cpu"
     flip_average: bool | None = None
+    depth_cut: bool = False
 
 
 @dataclass(frozen=True)
@@ -49,7 +52,9 @@ class PredictorKind:
 def _lacnet(name: str, options: PredictorOptions) -> Predictor:
     """The LAC-Net checkpoint file ``name`` as a predictor."""
     from lacnet.predict import load_predictor
-    return load_predictor(name, crop_box=options.crop_box, device=options.device, flip_average=options.flip_average)
+    predictor = load_predictor(name, crop_box=options.crop_box, device=options.device,
+                               flip_average=options.flip_average)
+    return DepthCut(predictor) if options.depth_cut else predictor
 
 
 PREDICTOR_KINDS: Registry[PredictorKind] = Registry("predictor kind")
@@ -65,13 +70,15 @@ def method_help() -> str:
 
 
 def resolve(name: str, *, option: str = "--method", crop_box: str = PredictorOptions.crop_box,
-            device: str = PredictorOptions.device, flip_average: bool | None = None) -> Predictor:
+            device: str = PredictorOptions.device, flip_average: bool | None = None,
+            depth_cut: bool = PredictorOptions.depth_cut) -> Predictor:
     """The predictor ``name`` (given to ``option``) stands for: a baseline, else the first
     predictor kind it matches, loaded with these options (:class:`PredictorOptions`)."""
     if name in BASELINES:
         return BASELINES[name]
     for _, kind in PREDICTOR_KINDS.items():
         if kind.matches(name):
-            return kind.load(name, PredictorOptions(crop_box=crop_box, device=device, flip_average=flip_average))
+            return kind.load(name, PredictorOptions(crop_box=crop_box, device=device, flip_average=flip_average,
+                                                    depth_cut=depth_cut))
     kinds = " nor ".join(kind.what for _, kind in PREDICTOR_KINDS.items())
     raise InputError(f"{option} {name!r}: neither a baseline ({', '.join(BASELINES)}) nor {kinds}")

@@ -42,3 +42,25 @@ def test_checkpoint_method_is_recorded_and_deterministic(tmp_path, checkpoint_pa
     assert len(ious) == report["instance"]["instances"] > 2
     assert report["instance"]["miou_full"] == pytest.approx(100 * np.mean(ious)), "the model's own masks, scored"
     assert evaluate(manifest, resolve(str(checkpoint_path), crop_box="amodal")) == report
+
+
+def test_depth_cut_masks_are_the_checkpoint_s_less_what_the_depth_shows_behind(tmp_path, checkpoint_path, capsys):
+    import json
+
+    from amodal.cli import main
+    from amodal.evaluation.baselines import DEPTH_TOLERANCE_M, depth_cut
+    sample = random_sample(3)
+    sample.depth[:] = 0.5
+    sample.depth[~sample.visible_masks.any(axis=0)] = 1.0  # the table far behind every object
+    manifest = write_manifest(tmp_path, {"test": [sample]})
+    plain, cut = resolve(str(checkpoint_path)), resolve(str(checkpoint_path), depth_cut=True)
+    sample = manifests.load(manifest, "test")[0]
+    expected = depth_cut(sample, sample.visible_masks, plain(sample, sample.visible_masks))
+    np.testing.assert_array_equal(cut(sample, sample.visible_masks), expected)
+    assert (plain(sample, sample.visible_masks) & ~expected).any(), "the cut dropped something here"
+    assert cut.record == {**plain.record, "depth_cut_m": DEPTH_TOLERANCE_M}
+    out = tmp_path / "cut.json"
+    assert main(["eval", str(manifest), "--method", str(checkpoint_path), "--depth-cut", "on", "--out", str(out)]) == 0
+    report = json.loads(out.read_text())
+    assert report["settings"]["depth_cut_m"] == DEPTH_TOLERANCE_M
+    assert report["instance"] == evaluate(manifest, cut)["instance"] != evaluate(manifest, plain)["instance"]

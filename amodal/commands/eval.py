@@ -16,7 +16,7 @@ from __future__ import annotations
 
 import argparse
 
-from amodal.commands.options import add_dataset
+from amodal.commands.options import add_dataset, add_depth_cut
 from amodal.predictors import method_help
 from amodal.runtime import package_version
 from amodal.visible_sources import spec_help
@@ -38,6 +38,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
                         "recorded in the report")
     p.add_argument("--device", default="cpu",
                    help="torch device a checkpoint runs on, e.g. cpu or cuda (default cpu)")
+    add_depth_cut(p)
     p.add_argument("--out", metavar="report.json", default=None,
                    help="also write the full report as JSON here (with every instance's IoUs under "
                         "per_instance)")
@@ -57,7 +58,7 @@ def run(args: argparse.Namespace) -> int:
     from amodal.visible_sources import resolve_visible
     from manifests import atomic
 
-    predictor = resolve(args.method, crop_box=args.crop_box, device=args.device)
+    predictor = resolve(args.method, crop_box=args.crop_box, device=args.device, depth_cut=args.depth_cut)
     visible = resolve_visible(args.visible, device=args.device)
     if args.save_predictions:
         report = evaluate_saving(args.manifest, predictor, args.save_predictions, visible=visible,

@@ -24,7 +24,7 @@ TARGET_HELP = ("grasp the object this text names in each image, '[colour] catego
 
 
 def _common(p: argparse.ArgumentParser) -> None:
-    from amodal.commands.options import add_dataset, on_off, spelled
+    from amodal.commands.options import add_dataset, add_depth_cut, on_off, spelled
     from amodal.grasp.points import METHODS
     from amodal.predictors import GRASP_FLIP_AVERAGE, method_help
     from amodal.visible_sources import spec_help
@@ -41,6 +41,7 @@ def _common(p: argparse.ArgumentParser) -> None:
                    help="a checkpoint's masks averaged with those of each crop's mirror image (default "
                         f"{spelled(GRASP_FLIP_AVERAGE)} whatever the checkpoint says: on the demo's raw-frame chain "
                         "the average cost Good grasps); recorded in the report")
+    add_depth_cut(p)
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -94,9 +95,10 @@ def register(sub: argparse._SubParsersAction) -> None:
 
 def _masks(args: argparse.Namespace) -> Predictor:
     """The predictor of ``--masks`` on ``--device``, averaged with the mirror image as
-    ``--flip-average`` says."""
+    ``--flip-average`` says and cut by depth as ``--depth-cut`` says."""
     from amodal.predictors import resolve
-    return resolve(args.masks, option="--masks", device=args.device, flip_average=args.flip_average)
+    return resolve(args.masks, option="--masks", device=args.device, flip_average=args.flip_average,
+                   depth_cut=args.depth_cut)
 
 
 def _print(report: dict, text: str, out: str | None) -> None:

@@ -109,6 +109,14 @@ def spelled(value: bool) -> str:
     return "on" if value else "off"
 
 
+def add_depth_cut(parser: argparse.ArgumentParser) -> None:
+    """``--depth-cut {on,off}`` (``args.depth_cut``): a checkpoint's masks cut by depth."""
+    parser.add_argument("--depth-cut", type=on_off, metavar="{on,off}", default=False,
+                        help="a checkpoint's amodal masks less each pixel beyond the visible mask whose depth "
+                             "shows something more than 2 cm behind the object's nearest visible pixel (the rule "
+                             "of the convex-hull-depth baseline; default off); recorded in the report")
+
+
 DATASET_HELP = "the dataset: its manifest.json, or the folder that holds it"
 
 

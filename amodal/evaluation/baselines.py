@@ -12,7 +12,7 @@ from __future__ import annotations
 import cv2
 import numpy as np
 
-from amodal.evaluation.predictor import Predictor
+from amodal.evaluation.predictor import Predictor, predictor_record
 from manifests import Sample
 from manifests.errors import InputError
 from manifests.registry import Registry
@@ -61,6 +61,19 @@ def depth_cut(sample: Sample, visible_masks: np.ndarray, amodal_masks: np.ndarra
         behind = extra[box] & (depth[box] > label_depth[labels] + tolerance)
         out[k][box] &= ~behind
     return out
+
+
+class DepthCut:
+    """Another predictor's amodal masks cut by depth (:func:`depth_cut`): what ``--depth-cut on``
+    makes of a checkpoint. Its ``record`` is the inner predictor's with ``depth_cut_m``, so that a
+    report of the cut masks is never taken for one of the uncut masks."""
+
+    def __init__(self, inner: Predictor, tolerance: float = DEPTH_TOLERANCE_M) -> None:
+        self.inner, self.tolerance = inner, tolerance
+        self.record = {**predictor_record(inner), "depth_cut_m": tolerance}
+
+    def __call__(self, sample: Sample, visible_masks: np.ndarray) -> np.ndarray:
+        return depth_cut(sample, visible_masks, self.inner(sample, visible_masks), tolerance=self.tolerance)
 
 
 def convex_hull_depth(sample: Sample, visible_masks: np.ndarray) -> np.ndarray:
