@@ -9,10 +9,11 @@ the demo's held-out scenes are. PyBullet's mug is not among them: mug and cup ar
 For each finished ``amodal demo`` folder it generates ``DEMO/data/novel`` (``--scenes`` scenes of
 the demo's plan, two views each, seed S + 7, classes ``NOVEL_CLASSES``; made once), evaluates the
 honest baselines (the visible mask, its convex hull, the hull cut by depth) and the demo's
-LAC-Net checkpoint on it (``DEMO/eval/novel-*.json``, reused while they record the same inputs;
-a baseline registered after a folder's set was made is scored alone) and prints held-out mIoU
-full / occ per seed and the set's census: per class the meshes, the objects (each counted once
-per scene, however many views show it) and the scenes that hold one. The claims over seeds are
+LAC-Net checkpoint, predicting as the folder's job record says, on it (``DEMO/eval/novel-*.json``,
+reused while they record the same inputs; a baseline registered after a folder's set was made is
+scored alone) and prints held-out mIoU full / occ per seed and the set's census: per class the
+meshes, the objects (each counted once per scene, however many views show it) and the scenes that
+hold one. The claims over seeds are
 decided on the results page (``python -m benchmarks.results``), with the held-out claims of the
 same seeds as one family.
 """
@@ -25,7 +26,7 @@ from pathlib import Path
 
 import manifests
 from amodal.commands.options import positive_int
-from amodal.demo.job import JOB_NAME
+from amodal.demo.job import JOB_NAME, lacnet_predictor, read_job
 from amodal.demo.plan import DemoPlan
 from amodal.demo.stages import generate
 from amodal.evaluation import evaluate
@@ -63,9 +64,10 @@ def score_novel(folder: Path) -> None:
     """Evaluate the honest baselines and the demo's LAC-Net on the novel-shape set of ``folder``
     (``DEMO/eval/novel-<method>.json``), each report reused while it records the same inputs."""
     novel = folder / NOVEL_DATA
-    methods = {**{name: name for name in honest_baselines()}, LACNET: str(folder / "run/checkpoint.pt")}
-    for name, method in methods.items():
-        cached(folder / f"eval/novel-{name}.json", resolve(method), made_from(novel),
+    predictors = {**{name: resolve(name) for name in honest_baselines()},
+                  LACNET: lacnet_predictor(read_job(folder), folder / "run/checkpoint.pt")}
+    for name, predictor in predictors.items():
+        cached(folder / f"eval/novel-{name}.json", predictor, made_from(novel),
                lambda p, n=name: evaluate(novel, p, name=n))
 
 

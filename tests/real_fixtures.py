@@ -48,13 +48,18 @@ def write_panel(root: Path, samples: list[manifests.Sample]) -> Path:
 
 
 def write_demo(root: Path) -> Path:
-    """A folder laid out as ``amodal demo``'s, with 2-step LAC-Net (``run/``) and segmenter
-    (``segment/``) checkpoints trained on toy scenes; returns it."""
+    """A folder laid out as ``amodal demo``'s, with the quick demo's job record (``demo.json``) and
+    2-step LAC-Net (``run/``) and segmenter (``segment/``) checkpoints trained on toy scenes;
+    returns it."""
     import lacnet_fixtures
     import segment_fixtures
 
+    from amodal.demo.job import claim, job_record
+    from amodal.demo.plan import QUICK, QUICK_CHAIN
+    from amodal.runtime import package_version
     from amodal.segment.train import train as train_segmenter
     from lacnet.train import train as train_lacnet
+    claim(root, job_record(seed=0, quick=True, plan=QUICK, chain_plan=QUICK_CHAIN, version=package_version()))
     lacnet_data = lacnet_fixtures.write_synthetic(root / "data/lacnet", images=4)
     train_lacnet(lacnet_fixtures.tiny_config(lacnet_data, root / "run", steps=2))
     segment_data = segment_fixtures.write_scenes(root / "data/segment", images=4)

@@ -9,7 +9,8 @@ import torch
 from real_fixtures import toy_frames, write_panel
 
 from amodal.cli import main
-from amodal.demo.chain import detections_file
+from amodal.demo.chain import CHAIN, DETECTED_VISIBLE, detections_file
+from amodal.evaluation.baselines import DEPTH_TOLERANCE_M
 from benchmarks import text_targets
 from benchmarks.demo_seeds import GroupSplit, figure, read_run, set_figures, table
 
@@ -49,6 +50,18 @@ def test_quick_demo_writes_the_report(quick_demo):
     assert '<a href="browse/index.html">' in page and '<img src="figures/samples.png"' in page
     assert "<th>method</th>" in page and (out / "browse/index.html").exists()
     assert (out / "browse/data/instances.js").exists(), "the browser shows LAC-Net's per-instance results"
+
+
+def test_the_demo_s_lacnet_masks_are_cut_by_depth_wherever_it_uses_them(quick_demo):
+    out = quick_demo
+    assert json.loads((out / "demo.json").read_text())["prediction"]["lacnet_depth_cut"] is True
+    for name in ("eval/lacnet.json", "eval/detected-lacnet.json", "grasp/lacnet.json", f"grasp/target-{CHAIN}.json"):
+        settings = json.loads((out / name).read_text())["settings"]
+        assert settings["depth_cut_m"] == DEPTH_TOLERANCE_M, name
+    for name in ("eval/visible.json", "grasp/convex-hull.json", f"grasp/target-{DETECTED_VISIBLE}.json"):
+        assert "depth_cut_m" not in json.loads((out / name).read_text())["settings"], name
+    assert json.loads((out / "eval/real-frames.json").read_text())["settings"]["lacnet_depth_cut"] is True
+    assert "LAC-Net's masks are cut by depth wherever this demo uses them" in (out / "report.md").read_text()
 
 
 def test_the_same_job_resumes_and_another_is_refused(quick_demo, capsys):
@@ -152,7 +165,9 @@ def test_the_novel_class_set_and_the_results_page_come_from_the_demo_folder(quic
     printed = capsys.readouterr().out
     novel = json.loads((out / "data/novel/manifest.json").read_text())
     assert set(novel["stats"]["categories"]) <= set(unseen_classes.NOVEL_CLASSES)
-    lacnet = json.loads((out / "eval/novel-lacnet.json").read_text())["instance"]
+    lacnet_report = json.loads((out / "eval/novel-lacnet.json").read_text())
+    assert lacnet_report["settings"]["depth_cut_m"] == DEPTH_TOLERANCE_M, "as the demo's own evaluation"
+    lacnet = lacnet_report["instance"]
     assert f"/ {figure(lacnet['miou_occ'])} |" in printed and "The shapes no training scene has: " in printed
     page, readme = tmp_path / "RESULTS.md", tmp_path / "README.md"
     readme.write_text(f"{results.RESULTS_BEGIN}\n{results.RESULTS_END}\n")

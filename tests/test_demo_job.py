@@ -13,7 +13,9 @@ from amodal.demo.job import (
     StageClock,
     claim,
     job_record,
+    lacnet_depth_cut,
     last_rate,
+    read_job,
     recipe_hash,
     watch_training,
 )
@@ -114,7 +116,9 @@ def test_the_recipe_hash_changes_with_every_preset_plan_and_prediction_option_bu
     frozen = recipe_hash(base)
     assert len(frozen) == 12 and recipe_hash(record(seed=7)) == frozen
     assert recipe_hash(json.loads(json.dumps(base))) == frozen, "the hash of the written record is the same"
-    assert set(base["prediction"]) == {"crop_box", "grasp_flip_average", "segmenter_score_threshold"}
+    assert set(base["prediction"]) == {"crop_box", "grasp_flip_average", "segmenter_score_threshold",
+                                       "lacnet_depth_cut"}
+    assert lacnet_depth_cut(base) and not lacnet_depth_cut({k: v for k, v in base.items() if k != "prediction"})
     tried = 0
     for part in ("lacnet_preset", "segmenter_preset", "plan", "chain_plan", "prediction", "generator"):
         for name, value in base[part].items():
@@ -128,3 +132,13 @@ def test_the_recipe_hash_changes_with_every_preset_plan_and_prediction_option_bu
                                                            sort_keys=True).encode()).hexdigest()[:12], \
         "a record made before the generator's defaults were recorded keeps its hash"
     assert recipe_hash(record(quick=False, plan=FULL, chain_plan=FULL_CHAIN)) != frozen
+
+
+def test_a_folder_without_a_readable_job_record_is_an_input_error_naming_the_file(tmp_path):
+    with pytest.raises(InputError, match=f"{tmp_path / JOB_NAME}: no readable demo record"):
+        read_job(tmp_path)
+    (tmp_path / JOB_NAME).write_text("{not json")
+    with pytest.raises(InputError, match="no readable demo record"):
+        read_job(tmp_path)
+    claim(tmp_path / "new", record())
+    assert read_job(tmp_path / "new")["seed"] == 0

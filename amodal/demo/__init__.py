@@ -18,9 +18,13 @@ Output tree under ``out``::
     report.md, report.html, figures/*.png     the summary for people
 
 ``demo.json`` records the folder's one job and ``stages.json`` each stage's minutes
-(``amodal.demo.job``). Every stage keeps what an earlier, interrupted run of the same job
-finished (the generator and trainer resume, finished reports are reused while they record the
-same predictor and inputs), so running the command again goes on. The generator and the trainer
+(``amodal.demo.job``). Wherever the demo uses LAC-Net's masks (evaluation, grasps, the raw-frame
+chain, the real panel, and the benchmarks that read the folder) the model predicts as the job's
+prediction options say: its masks cut by depth (``amodal.demo.job.LACNET_DEPTH_CUT``).
+
+Every stage keeps what an earlier, interrupted run of the same job finished (the generator and
+trainer resume, finished reports are reused while they record the same predictor and inputs), so
+running the command again goes on. The generator and the trainer
 each run in a process of their own, so the memory of one stage does not stay with the next; the
 generator's shards and the grasp replays of the masks sources run two at a time on two cores
 (their output does not depend on how many).

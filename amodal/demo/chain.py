@@ -61,18 +61,21 @@ def detections_file(segmenter: Path, heldout: Path) -> Path:
     return path
 
 
-def detected_jobs(config: ReplayConfig, *, lacnet: Path, segmenter: Path, found: Path) -> dict[str, GraspJob]:
+def detected_jobs(config: ReplayConfig, *, lacnet: Path, segmenter: Path, found: Path,
+                  depth_cut: bool = False) -> dict[str, GraspJob]:
     """``{CHAIN: job, DETECTED_VISIBLE: job}``: the grasp replays (:class:`GraspJob`, replay
-    settings ``config``) of LAC-Net and of the visible centre fed the segmenter's detections file
-    ``found``."""
+    settings ``config``) of LAC-Net (its masks cut by depth with ``depth_cut``) and of the visible
+    centre fed the segmenter's detections file ``found``."""
     named = f"segmenter:{segmenter}"
-    return {CHAIN: GraspJob(str(lacnet), config, str(found), named),
+    return {CHAIN: GraspJob(str(lacnet), config, str(found), named, depth_cut=depth_cut),
             DETECTED_VISIBLE: GraspJob(VISIBLE, config, str(found), named)}
 
 
-def run_chain(out: Path, *, heldout: Path, lacnet: Path, segmenter: Path, plan: ChainPlan) -> dict:
-    """Evaluation with detected visible masks and text-target grasps; ``{"detected": {method:
-    report}, "targets": {source: replay report}}``."""
+def run_chain(out: Path, *, heldout: Path, lacnet: Path, segmenter: Path, plan: ChainPlan,
+              depth_cut: bool = False) -> dict:
+    """Evaluation with detected visible masks and text-target grasps (LAC-Net's masks cut by
+    depth with ``depth_cut``); ``{"detected": {method: report}, "targets": {source: replay
+    report}}``."""
     from amodal.evaluation import GROUND_TRUTH, DetectionsFile, evaluate
     from amodal.grasp import ReplayConfig
     from amodal.predictors import resolve
@@ -80,12 +83,12 @@ def run_chain(out: Path, *, heldout: Path, lacnet: Path, segmenter: Path, plan: 
     named = f"segmenter:{segmenter}"
     methods = {**{name: name for name in honest_baselines()}, "lacnet": str(lacnet)}
     inputs = made_from(heldout, found)
-    detected = {name: cached(out / f"eval/detected-{name}.json", resolve(method), inputs,
+    detected = {name: cached(out / f"eval/detected-{name}.json", resolve(method, depth_cut=depth_cut), inputs,
                              lambda p, m=method: evaluate(heldout, p, visible=DetectionsFile(found), name=m,
                                                           visible_name=named))
                 for name, method in methods.items()}
     config = ReplayConfig(target="each", scene="multi", trials=plan.target_trials)
     jobs = {TRUTH: GraspJob(GROUND_TRUTH, config),  # the longest (every target found): started first
-            **detected_jobs(config, lacnet=lacnet, segmenter=segmenter, found=found)}
+            **detected_jobs(config, lacnet=lacnet, segmenter=segmenter, found=found, depth_cut=depth_cut)}
     targets = replay_jobs(out / "grasp", heldout, {f"target-{name}": job for name, job in jobs.items()})
     return {"detected": detected, "targets": {n: targets[f"target-{n}"] for n in (CHAIN, DETECTED_VISIBLE, TRUTH)}}

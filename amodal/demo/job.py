@@ -24,11 +24,14 @@ import time
 from collections.abc import Callable
 from dataclasses import asdict
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from amodal.code_record import code_record
 from manifests import atomic
 from manifests.errors import InputError
+
+if TYPE_CHECKING:
+    from amodal.evaluation import Predictor
 
 log = logging.getLogger(__name__)
 
@@ -42,14 +45,44 @@ RECIPE_FIELDS = ("quick", "plan", "chain_plan", "version", "lacnet_preset", "seg
 LATER_RECIPE_FIELDS = ("generator",)
 
 
+# The demo's LAC-Net masks are cut by depth (``amodal.evaluation.baselines.DepthCut``) wherever the
+# demo uses them: its evaluation, its grasps, the raw-frames chain and the real panel; why:
+# docs/EXPERIMENTS.md, "Recipe v4".
+LACNET_DEPTH_CUT = True
+
+
 def prediction_options() -> dict:
     """How the demo's models predict: the crop box of LAC-Net's evaluation, the mirror-image
     average of grasp points, the segmenter's score threshold (each the default of the function
-    that applies it)."""
+    that applies it) and whether LAC-Net's masks are cut by depth (:data:`LACNET_DEPTH_CUT`)."""
     from amodal.predictors import GRASP_FLIP_AVERAGE, resolve
     from amodal.segment.presets import SCORE_THRESHOLD
     return {"crop_box": inspect.signature(resolve).parameters["crop_box"].default,
-            "grasp_flip_average": GRASP_FLIP_AVERAGE, "segmenter_score_threshold": SCORE_THRESHOLD}
+            "grasp_flip_average": GRASP_FLIP_AVERAGE, "segmenter_score_threshold": SCORE_THRESHOLD,
+            "lacnet_depth_cut": LACNET_DEPTH_CUT}
+
+
+def lacnet_depth_cut(job: dict) -> bool:
+    """Whether the job record ``job`` has LAC-Net's masks cut by depth (a record made before the
+    option: not)."""
+    return bool(job.get("prediction", {}).get("lacnet_depth_cut", False))
+
+
+def lacnet_predictor(job: dict, checkpoint: Path, **options: Any) -> Predictor:
+    """The demo's LAC-Net ``checkpoint`` as the job record ``job`` has it predict, with
+    ``amodal.predictors.resolve``'s other ``options`` (``device``, ``flip_average``)."""
+    from amodal.predictors import resolve
+    return resolve(str(checkpoint), depth_cut=lacnet_depth_cut(job), **options)
+
+
+def read_job(out: Path) -> dict:
+    """The job record of the demo folder ``out``; InputError naming the file when it is missing
+    or unreadable."""
+    path = Path(out) / JOB_NAME
+    try:
+        return json.loads(path.read_text())
+    except (OSError, json.JSONDecodeError) as exc:
+        raise InputError(f"{path}: no readable demo record ({exc}); is {out} an 'amodal demo' folder?") from None
 
 
 def job_record(*, seed: int, quick: bool, plan: Any, chain_plan: Any, version: str) -> dict:

@@ -149,23 +149,25 @@ def panel_digest(panel: Path) -> str:
 
 def panel_report(demo: str | Path, panel: str | Path, work: str | Path, *, device: str = "cpu") -> dict:
     """The demo folder's segmenter and LAC-Net on the panel (module docstring), run on ``device``."""
+    from amodal.demo.job import lacnet_depth_cut, lacnet_predictor, read_job
     from amodal.evaluation import BASELINES
-    from amodal.predictors import resolve
     from amodal.segment.predict import load_segmenter
     demo, panel, work = Path(demo), Path(panel), Path(work)
+    job = read_job(demo)
     segmenter_path = checkpoint_of(demo, SEGMENTER_CHECKPOINT)
     lacnet_path = checkpoint_of(demo, LACNET_CHECKPOINT)
     converted, occluded = prepare(panel, work)
     with manifests.opened(converted) as frames, manifests.opened(occluded) as versions:
         segmenter = segmenter_scores(load_segmenter(segmenter_path, device=device), frames)
         amodal = amodal_scores(versions, {**{name: BASELINES[name] for name in honest_baselines()},
-                                          "lacnet": resolve(str(lacnet_path), device=device)})
+                                          "lacnet": lacnet_predictor(job, lacnet_path, device=device)})
         stats = versions.manifest["stats"]
         settings = {"panel": str(panel), "panel_sha256": panel_digest(panel), "frames": len(frames),
                     "objects": segmenter["panel"]["labels"],
                     "labels": labels_note(panel),
                     "segmenter": str(segmenter_path), "segmenter_sha256": sha256_file(segmenter_path),
                     "lacnet": str(lacnet_path), "lacnet_sha256": sha256_file(lacnet_path),
+                    "lacnet_depth_cut": lacnet_depth_cut(job),
                     "iou_threshold": IOU_THRESHOLD, "occlusion": {**OCCLUSION, "cover": list(OCCLUSION["cover"])},
                     "occluded": {"images": len(versions), "instances": stats.get("num_instances", 0)},
                     "code": code_record()}

@@ -22,17 +22,19 @@ class GraspJob:
     """One grasp replay of a stage: the masks source ``masks`` (a name or checkpoint that
     ``amodal.predictors.resolve`` knows, with the grasp commands' ``GRASP_FLIP_AVERAGE``) fed the
     visible source ``visible`` (a ``--visible`` spec; reported as ``visible_name``), with the
-    replay settings ``config`` (None: defaults)."""
+    replay settings ``config`` (None: defaults); a checkpoint's masks cut by depth with
+    ``depth_cut``."""
 
     masks: str
     config: ReplayConfig | None = None
     visible: str = VISIBLE_GT
     visible_name: str | None = None
+    depth_cut: bool = False
 
     def predictor(self) -> Predictor:
         """The predictor of ``masks`` as the grasp commands resolve it."""
         from amodal.predictors import GRASP_FLIP_AVERAGE, resolve
-        return resolve(self.masks, flip_average=GRASP_FLIP_AVERAGE)
+        return resolve(self.masks, flip_average=GRASP_FLIP_AVERAGE, depth_cut=self.depth_cut)
 
     def inputs(self, manifest: Path) -> dict:
         """What the job's report records of its inputs on ``manifest`` (:func:`made_from`)."""

@@ -7,13 +7,17 @@ from __future__ import annotations
 
 import json
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from amodal.demo.report_tables import EVAL_NAMES, GRASP_NAMES, pct, plan_table, run_table
-from amodal.evaluation.baselines import GROUND_TRUTH
+from amodal.evaluation.baselines import DEPTH_TOLERANCE_M, GROUND_TRUTH
 from amodal.evaluation.compare import bootstrap_difference, paired, scenes_of, unit_sign_test
 from manifests import atomic
+
+if TYPE_CHECKING:
+    from amodal.evaluation import Predictor
 
 
 def eval_table(evals: dict[str, dict]) -> str:
@@ -152,13 +156,12 @@ def _save(fig, path: Path) -> None:
     _pyplot().close(fig)
 
 
-def overlay_figure(heldout: Path, checkpoint: Path, path: Path, count: int = 3) -> None:
-    """Rows of RGB | visible | predicted amodal | GT amodal for the most occluded held-out images."""
+def overlay_figure(heldout: Path, predictor: Predictor, path: Path, count: int = 3) -> None:
+    """Rows of RGB | visible | predicted amodal (``predictor``'s) | GT amodal for the most
+    occluded held-out images."""
     import manifests
-    from lacnet.predict import load_predictor
     from manifests.draw import overlay, titled, write_png
     ds = manifests.load(heldout)
-    predictor = load_predictor(str(checkpoint))
     samples = [ds[i] for i in range(len(ds))]
     samples.sort(key=lambda s: -float(s.occluded_rate.mean()) if len(s) else 0.0)
     rows = []
@@ -181,15 +184,15 @@ def write_report(out: Path, *, plan, quick: bool, seed: int, minutes: dict[str, 
     (:func:`amodal.demo.real_frames.panel_report`) when given; returns the markdown report's path. The
     Settings section shows the ``plan``, the ``seed``, the recipe and the code of the folder's job
     record, this host and the ``minutes`` of each stage."""
-    from amodal.demo.job import JOB_NAME, host_settings, recipe_hash
+    from amodal.demo.job import host_settings, lacnet_depth_cut, lacnet_predictor, read_job, recipe_hash
     from amodal.demo.report_chain import chain_section
     from amodal.demo.report_html import write_html
     from amodal.demo.report_real import real_section
     from amodal.evaluation import render_markdown as eval_markdown
     from amodal.grasp.runner import render_markdown as grasp_markdown
-    job = json.loads((out / JOB_NAME).read_text())
+    job = read_job(out)
     figures = out / "figures"
-    overlay_figure(heldout, checkpoint, figures / "samples.png")
+    overlay_figure(heldout, lacnet_predictor(job, checkpoint), figures / "samples.png")
     loss_figure(checkpoint.parent / "metrics.jsonl", figures / "loss.png")
     grasp_figure(grasps, figures / "grasps.png")
     pools = pool_table(evals)
@@ -197,7 +200,11 @@ def write_report(out: Path, *, plan, quick: bool, seed: int, minutes: dict[str, 
     lines = [f"# amodal demo{' (--quick)' if quick else ''}", "",
              "## Settings", "", plan_table(plan),
              run_table(seed, recipe_hash(job), job.get("code"), host_settings(), minutes),
-             "## Held-out evaluation (ground-truth visible masks)", "", eval_table(evals),
+             "## Held-out evaluation (ground-truth visible masks)", "",
+             *([f"LAC-Net's masks are cut by depth wherever this demo uses them: each loses the pixels whose "
+                f"depth lies more than {DEPTH_TOLERANCE_M * 100:.0f} cm behind the object's nearest visible "
+                "pixel (the depth-cut hull's rule).", ""] if lacnet_depth_cut(job) else []),
+             eval_table(evals),
              *(["Seen and unseen object instances of the training classes (unseen: meshes no training scene has; "
                "shapes no training scene has: python -m benchmarks.unseen_classes):", "", pools]
                if pools else []),

@@ -4,7 +4,7 @@ from __future__ import annotations
 from pathlib import Path
 
 from amodal.demo.chain import run_chain, train_segmenter
-from amodal.demo.job import StageClock, claim, job_record
+from amodal.demo.job import StageClock, claim, job_record, lacnet_depth_cut, lacnet_predictor
 from amodal.demo.plan import FULL, FULL_CHAIN, FULL_ESTIMATE, QUICK, QUICK_CHAIN, QUICK_ESTIMATE
 from amodal.demo.real_frames import check_panel, demo_panel_report
 from amodal.demo.replays import GraspJob, replay_jobs
@@ -19,13 +19,14 @@ def run_demo(out: str | Path, *, quick: bool = False, seed: int = 0, real: str |
     too when given (``amodal.demo.real_frames``); returns the path of ``report.md``."""
     from amodal.browse import SiteConfig, build_site
     from amodal.evaluation import GROUND_TRUTH
-    from amodal.predictors import resolve
     out = Path(out)
     if real is not None:
         check_panel(Path(real))  # before the long stages, not after them
     plan, chain_plan, estimate = (QUICK, QUICK_CHAIN, QUICK_ESTIMATE) if quick else (FULL, FULL_CHAIN, FULL_ESTIMATE)
     out.mkdir(parents=True, exist_ok=True)
-    claim(out, job_record(seed=seed, quick=quick, plan=plan, chain_plan=chain_plan, version=package_version()))
+    job = job_record(seed=seed, quick=quick, plan=plan, chain_plan=chain_plan, version=package_version())
+    claim(out, job)
+    cut = lacnet_depth_cut(job)
     clock = StageClock(out)
     clock.stage("[1/6] generating foam scenes (%d train, %d held-out, %d single-object)",
                 plan.train_scenes, plan.heldout_scenes, plan.grasp_scenes)
@@ -37,14 +38,16 @@ def run_demo(out: str | Path, *, quick: bool = False, seed: int = 0, real: str |
     clock.stage("[3/6] evaluating on the held-out scenes")
     evals = baseline_evals(out, heldout_m)
     baselines = list(evals)
-    evals["lacnet"] = cached(out / "eval/lacnet.json", resolve(str(checkpoint)), made_from(heldout_m),
+    evals["lacnet"] = cached(out / "eval/lacnet.json", lacnet_predictor(job, checkpoint), made_from(heldout_m),
                              lambda p: evaluate_lacnet(heldout_m, p, checkpoint, out / "eval/lacnet-predictions"))
     clock.stage("[4/6] replaying grasps on single-object foam scenes")
-    sources = {**{name: name for name in baselines}, "lacnet": str(checkpoint), GROUND_TRUTH: GROUND_TRUTH}
-    grasps = replay_jobs(out / "grasp", grasp_m, {name: GraspJob(masks) for name, masks in sources.items()})
+    grasps = replay_jobs(out / "grasp", grasp_m, {**{name: GraspJob(name) for name in baselines},
+                                                  "lacnet": GraspJob(str(checkpoint), depth_cut=cut),
+                                                  GROUND_TRUTH: GraspJob(GROUND_TRUTH)})
     clock.stage("[5/6] raw frames: training the segmenter, detected visible masks, text-target grasps")
     segmenter = train_segmenter(out / "segment", train_m, chain_plan, seed=seed)
-    chain = run_chain(out, heldout=heldout_m, lacnet=checkpoint, segmenter=segmenter, plan=chain_plan)
+    chain = run_chain(out, heldout=heldout_m, lacnet=checkpoint, segmenter=segmenter, plan=chain_plan,
+                      depth_cut=cut)
     clock.stage("[6/6] writing the report and the browser of the held-out scenes")
     real_frames = None if real is None else demo_panel_report(out, Path(real))
     lacnet_report = out / "eval/lacnet.json" if "per_instance" in evals["lacnet"] else None
