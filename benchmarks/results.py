@@ -151,7 +151,8 @@ def collect(folders: list[Path], split: GroupSplit, *, lacnet: str = "lacnet",
     record = {"format": FORMAT, "format_version": 1, "command": command(folders, split, lacnet, notes),
               "recipe": recipe,
               "choice_seeds": sorted(split.choice_seeds), "lacnet": lacnet, "allow_mixed_code": split.allow_mixed_code,
-              "rule": {"test": "one-sided paired t-test over seeds", "correction": "holm", "alpha": ALPHA,
+              "rule": {"test": "one-sided paired t-test over seeds (the sign test's 0.5^n where every seed's "
+                                "lead is the same)", "correction": "holm", "alpha": ALPHA,
                        "min_seeds": MIN_SEEDS}, "groups": records}
     for seed, text in notes:
         record.setdefault("notes", {}).setdefault(str(seed), []).append(text)
@@ -191,8 +192,9 @@ def seed_test(claim: dict) -> str:
     text = f"per seed {', '.join(f'{d:+.1f}' for d in leads)} (mean {claim['lead']:+.1f})"
     if claim["p"] is None:
         return text
-    t = "(the same lead on every seed)" if claim["t"] is None else f"t = {claim['t']:.2f}"
-    return f"{text}; one-sided paired t-test over {n} seeds {t}, p = {pv(claim['p'])}"
+    if claim["t"] is None:
+        return f"{text}; the same lead on every seed, no t-test: the sign test over {n} seeds, p = {pv(claim['p'])}"
+    return f"{text}; one-sided paired t-test over {n} seeds t = {claim['t']:.2f}, p = {pv(claim['p'])}"
 
 
 def claim_line(claim: dict, rule: dict) -> str:

@@ -69,7 +69,8 @@ def test_the_t_test_over_seeds_gives_the_textbook_p_value():
     assert t == pytest.approx(2 * np.sqrt(3))
     # Student's t on 2 degrees of freedom has the closed form P(T > t) = (1 - t / sqrt(t^2 + 2)) / 2
     assert p == pytest.approx((1 - t / np.sqrt(t * t + 2)) / 2, rel=1e-9) and p == pytest.approx(0.0371, abs=1e-4)
-    assert paired_t_test([2.9, 2.9, 2.9]) == (np.inf, 0.0)
+    assert paired_t_test([2.9, 2.9, 2.9]) == (np.inf, 0.125), "no spread: the sign test's 0.5^n, not 0"
+    assert paired_t_test([0.0, 0.0]) == (-np.inf, 1.0)
     assert paired_t_test([-1.0, 0.0, 1.0]) == (0.0, 0.5)
     with pytest.raises(ValueError):
         paired_t_test([1.0])

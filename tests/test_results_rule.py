@@ -28,17 +28,23 @@ def test_five_confirmation_seeds_with_steady_leads_are_supported_with_holms_corr
     folders = [demo_folder(tmp_path, 800 + s, lead_full=f, lead_occ=o) for s, f, o in zip(range(5), full, occ)]
     record = results.collect(folders, GroupSplit(choice_seeds=()))
     found = claims(record, "confirmation")
-    # both grasp leads are the same on every seed (p = 0), so Holm multiplies occ's p by 2 and full's by 1
+    # both grasp leads are the same on every seed: no spread, so each takes the sign test's 0.5^5, the two
+    # largest p-values of the four; Holm multiplies occ's p by 4, full's by 3 and the grasps' by 2 and 1
     p_full, p_occ = paired_t_test(full)[1], paired_t_test(occ)[1]
-    assert found["heldout/miou_full"]["p_holm"] == pytest.approx(p_full)
-    assert found["heldout/miou_occ"]["p_holm"] == pytest.approx(2 * p_occ)
-    assert all(c["decision"] == SUPPORTED for c in found.values())
+    assert found["heldout/miou_full"]["p_holm"] == pytest.approx(3 * p_full)
+    assert found["heldout/miou_occ"]["p_holm"] == pytest.approx(4 * p_occ)
+    grasps = [c for name, c in found.items() if name.startswith("grasp/")]
+    assert len(grasps) == 2 and all(c["p"] == 0.5 ** 5 and c["p_holm"] == 2 * 0.5 ** 5 for c in grasps)
+    assert [c["decision"] for c in grasps] == [NOT_SUPPORTED] * 2, "five ties of +k are the sign test's 1/32"
+    assert found["heldout/miou_full"]["decision"] == found["heldout/miou_occ"]["decision"] == SUPPORTED
     page = results.page(record)
-    assert f"**supported (Holm-adjusted p = {results.pv(p_full)} over 5 seeds)**" in page
+    assert f"**supported (Holm-adjusted p = {results.pv(3 * p_full)} over 5 seeds)**" in page
+    assert "(mean +2.0); the same lead on every seed, no t-test: the sign test over 5 seeds, p = 0.031: " \
+           "**not supported (Holm-adjusted p = 0.062 over 5 seeds)**" in page
     assert "Holm's family of these seeds (4 claims): held-out mIoU full vs the better baseline; " in page
-    assert "p = 0.002: **supported (Holm-adjusted p = 0.002 over 5 seeds)**. Supporting figure, deciding nothing: " \
+    assert "p = 0.002: **supported (Holm-adjusted p = 0.005 over 5 seeds)**. Supporting figure, deciding nothing: " \
            "pooled lead 95 % interval +1.7 to +2.3 resampling 15 scenes (30 instances)" in page
-    assert "t = 9.49, p = 0.0003: **supported (Holm-adjusted p = 0.0007 over 5 seeds)**" in page
+    assert "t = 9.49, p = 0.0003: **supported (Holm-adjusted p = 0.001 over 5 seeds)**" in page
 
 
 def test_three_confirmation_seeds_decide_nothing(tmp_path):
@@ -67,9 +73,9 @@ def test_the_seeds_that_chose_the_recipe_never_confirm_it(tmp_path):
 def test_grasp_claims_are_decided_by_the_t_test_over_seeds_not_by_the_sign_test(tmp_path):
     # seeds 0, 2, 4: LAC-Net Good on 6 objects, the hull on none; seeds 1, 3: LAC-Net on 1, the hull on 2:
     # the pooled objects split 18 to 2 (sign test p = 4e-4), the per-seed differences +6, -1, ... do not
-    # (t-test p = 0.07); the visible centre loses one object per seed: 5 to 0 objects (sign test p = 0.0625),
-    # the same +1 on every seed
-    wide, narrow = {"lacnet": 6, "convex-hull": 0, "visible": 5, "gt-amodal": 8}, \
+    # (t-test p = 0.07); the visible centre loses two objects on seeds 0, 2, 4 and one on seeds 1, 3: 8 to 0
+    # objects, +2, +1, +2, +1, +2 a seed (t-test p = 0.001)
+    wide, narrow = {"lacnet": 6, "convex-hull": 0, "visible": 4, "gt-amodal": 8}, \
                    {"lacnet": 1, "convex-hull": 2, "visible": 0, "gt-amodal": 8}
     folders = [demo_folder(tmp_path, 900 + s, good=wide if s % 2 == 0 else narrow) for s in range(5)]
     found = claims(results.collect(folders, GroupSplit(choice_seeds=())), "confirmation")
@@ -77,5 +83,6 @@ def test_grasp_claims_are_decided_by_the_t_test_over_seeds_not_by_the_sign_test(
     assert hull["leads"] == [6, -1, 6, -1, 6] and hull["p"] == pytest.approx(paired_t_test(hull["leads"])[1])
     assert (hull["support"]["wins"], hull["support"]["losses"]) == (18, 2) and hull["support"]["p"] < 0.001
     assert hull["decision"] == NOT_SUPPORTED and hull["p_holm"] > 0.05
-    assert (visible["support"]["wins"], visible["support"]["losses"]) == (5, 0) and visible["support"]["p"] == 0.0625
-    assert visible["decision"] == SUPPORTED and visible["p_holm"] == 0.0
+    assert visible["leads"] == [2, 1, 2, 1, 2] and (visible["support"]["wins"], visible["support"]["losses"]) == (8, 0)
+    assert visible["decision"] == SUPPORTED
+    assert visible["p_holm"] == pytest.approx(4 * paired_t_test([2, 1, 2, 1, 2])[1])

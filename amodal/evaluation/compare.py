@@ -113,13 +113,16 @@ def unit_sign_test(a: np.ndarray, b: np.ndarray, units: list[str]) -> tuple[int,
 
 def paired_t_test(leads: list[float]) -> tuple[float, float]:
     """One-sided one-sample t-test that the mean of per-seed ``leads`` is above 0: ``(t, p)`` on
-    n - 1 degrees of freedom (the paired t-test over seeds of two methods' scores)."""
+    n - 1 degrees of freedom (the paired t-test over seeds of two methods' scores). Leads that are
+    all the same (integer counts can tie) leave the t-test undefined (t infinite, p 0 at any n):
+    their p is then the exact one-sided sign test's, 0.5^n when they are positive, 1 otherwise."""
     if len(leads) < 2:
         raise ValueError("a t-test over seeds needs at least two seeds")
     x = np.asarray(leads, dtype=float)
     sd = float(x.std(ddof=1))
     if sd == 0:
-        return (math.inf if x.mean() > 0 else -math.inf), (0.0 if x.mean() > 0 else 1.0)
+        ahead = bool(x.mean() > 0)
+        return (math.inf if ahead else -math.inf), (0.5 ** len(x) if ahead else 1.0)
     t = float(x.mean() / (sd / math.sqrt(len(x))))
     return t, float(stats.t.sf(t, len(x) - 1))
 
