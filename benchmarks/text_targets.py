@@ -23,7 +23,7 @@ from pathlib import Path
 import numpy as np
 
 from amodal.demo.chain import CHAIN, DETECTED_VISIBLE, detected_jobs
-from amodal.demo.job import lacnet_depth_cut, read_job
+from amodal.demo.job import JOB_NAME, lacnet_depth_cut
 from amodal.demo.replays import replay_jobs
 from amodal.demo.report_chain import names_target
 from amodal.evaluation.compare import paired, scenes_of, unit_sign_test
@@ -44,7 +44,7 @@ def replays(folder: Path) -> dict[str, list[dict]]:
         if not path.is_file():
             raise InputError(f"{path}: missing; is {folder} a finished `amodal demo --out` folder?")
     jobs = detected_jobs(ReplayConfig(target="each", scene="multi"), lacnet=folder / "run/checkpoint.pt",
-                         segmenter=segmenter, found=found, depth_cut=lacnet_depth_cut(read_job(folder)))
+                         segmenter=segmenter, found=found, depth_cut=lacnet_depth_cut(report(folder, JOB_NAME)))
     reports = replay_jobs(folder / "grasp", folder / "data/heldout",
                           {f"all-targets-{source}": job for source, job in jobs.items()})
     return {source: [{**t, "key": (seed, t["key"])} for t in reports[f"all-targets-{source}"]["trials"]]

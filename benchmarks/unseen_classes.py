@@ -13,9 +13,8 @@ LAC-Net checkpoint, predicting as the folder's job record says, on it (``DEMO/ev
 reused while they record the same inputs; a baseline registered after a folder's set was made is
 scored alone) and prints held-out mIoU full / occ per seed and the set's census: per class the
 meshes, the objects (each counted once per scene, however many views show it) and the scenes that
-hold one. The claims over seeds are
-decided on the results page (``python -m benchmarks.results``), with the held-out claims of the
-same seeds as one family.
+hold one. The claims over seeds are decided on the results page (``python -m benchmarks.results``),
+with the held-out claims of the same seeds as one family.
 """
 from __future__ import annotations
 
@@ -26,7 +25,7 @@ from pathlib import Path
 
 import manifests
 from amodal.commands.options import positive_int
-from amodal.demo.job import JOB_NAME, lacnet_predictor, read_job
+from amodal.demo.job import JOB_NAME, lacnet_predictor
 from amodal.demo.plan import DemoPlan
 from amodal.demo.stages import generate
 from amodal.evaluation import evaluate
@@ -65,7 +64,7 @@ def score_novel(folder: Path) -> None:
     (``DEMO/eval/novel-<method>.json``), each report reused while it records the same inputs."""
     novel = folder / NOVEL_DATA
     predictors = {**{name: resolve(name) for name in honest_baselines()},
-                  LACNET: lacnet_predictor(read_job(folder), folder / "run/checkpoint.pt")}
+                  LACNET: lacnet_predictor(report(folder, JOB_NAME), folder / "run/checkpoint.pt")}
     for name, predictor in predictors.items():
         cached(folder / f"eval/novel-{name}.json", predictor, made_from(novel),
                lambda p, n=name: evaluate(novel, p, name=n))
