@@ -1,11 +1,11 @@
 """The one name -> predictor lookup (``--method`` of eval, ``--masks`` of grasp, the demo's methods).
 
-A name is a baseline of :data:`amodal.evaluation.BASELINES` (``visible``, ``convex-hull``,
-``convex-hull-depth``, the ground truth ``gt-amodal``) or names a predictor of a kind of
-:data:`PREDICTOR_KINDS` (today one: ``lacnet``, the path of a LAC-Net checkpoint file). Library
-functions take the predictor itself; whatever starts from a name (the commands, the demo, the
-benchmark scripts) resolves it here, and the commands' ``--help`` lists the names from the same two
-registries (:func:`method_help`).
+A name is a baseline of :data:`amodal.evaluation.BASELINES` (``visible``, ``convex-hull``, the
+depth-cut hulls ``convex-hull-depth`` and ``convex-hull-depth-5mm``, the ground truth ``gt-amodal``)
+or names a predictor of a kind of :data:`PREDICTOR_KINDS` (today one: ``lacnet``, the path of a
+LAC-Net checkpoint file). Library functions take the predictor itself; whatever starts from a name (the
+commands, the demo, the benchmark scripts) resolves it here, and the commands' ``--help`` lists the
+names from the same two registries (:func:`method_help`).
 """
 from __future__ import annotations
 
@@ -29,8 +29,8 @@ class PredictorOptions:
     """How a loaded model predicts: it runs on ``device``, crops each instance by ``crop_box``
     (``lacnet.crop_box.CROP_BOXES``), averages with the mirror image as ``flip_average`` says
     (None: as its checkpoint says) and, with ``depth_cut``, drops what the depth shows behind each
-    object (``amodal.evaluation.baselines.DepthCut``). Baselines ignore them (``convex-hull-depth``
-    is the hull cut so)."""
+    object (``amodal.evaluation.baselines.DepthCut``). Baselines ignore them (the depth-cut hulls
+    are the hull cut so)."""
 
     crop_box: str = "visible"
     device: str = "cpu"

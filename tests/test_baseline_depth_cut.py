@@ -3,7 +3,16 @@ dropped; those hidden by something in front of it, or of no valid depth, are kep
 import numpy as np
 from eval_fixtures import make_sample, rect, stack
 
-from amodal.evaluation.baselines import BASELINES, CONVEX_HULL_DEPTH, DEPTH_TOLERANCE_M, convex_hull, depth_cut
+from amodal.evaluation.baselines import (
+    BASELINES,
+    CONVEX_HULL_DEPTH,
+    DEPTH_TOLERANCE_M,
+    HULL_TOLERANCES_M,
+    baseline_help,
+    convex_hull,
+    depth_cut,
+)
+from amodal.evaluation.predictor import made_by
 
 
 def l_shaped_scene(*, hole: bool = False):
@@ -50,3 +59,19 @@ def test_the_nearest_visible_pixel_sets_the_depth_a_hidden_part_may_have():
     inside = hull[0] & ~visible
     assert not cut[inside & (np.arange(40) < 15)].any()  # nearest the 0.5 m side: dropped
     assert cut[inside & (np.arange(40) >= 25)].all()  # nearest the 0.8 m side: kept
+
+
+def test_each_depth_cut_hull_cuts_at_its_own_tolerance_and_its_reports_say_which():
+    sample, visible, occluder = l_shaped_scene()
+    hull = convex_hull(sample, visible[None])
+    background = ~visible & ~occluder
+    assert len(set(HULL_TOLERANCES_M.values())) == len(HULL_TOLERANCES_M) > 1
+    for name, tolerance in HULL_TOLERANCES_M.items():
+        baseline = BASELINES[name]
+        assert f"{tolerance * 100:g} cm behind the object" in baseline_help(name)
+        sample.depth[background] = 0.5 + 0.9 * tolerance  # within this hull's tolerance: kept
+        np.testing.assert_array_equal(baseline(sample, visible[None]), hull)
+        sample.depth[background] = 0.5 + 1.1 * tolerance  # past it: dropped
+        np.testing.assert_array_equal(baseline(sample, visible[None])[0], visible | (hull[0] & occluder))
+        assert made_by({"settings": {"depth_cut_m": tolerance}}, baseline)
+        assert not made_by({"settings": {}}, baseline), "a report made before the tolerance was recorded is stale"

@@ -63,7 +63,8 @@ def test_checkpoint_that_does_not_load(manifest, tmp_path, capsys):
 
 def test_unknown_method(manifest, capsys):
     assert main(["eval", str(manifest), "--method", "missing.pt"]) == 2
-    assert ("--method 'missing.pt': neither a baseline (visible, convex-hull, convex-hull-depth, gt-amodal)"
+    assert ("--method 'missing.pt': neither a baseline (visible, convex-hull, convex-hull-depth, "
+            "convex-hull-depth-5mm, gt-amodal)"
             in one_error_line(capsys))
 
 

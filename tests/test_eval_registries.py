@@ -71,15 +71,15 @@ def test_a_registered_baseline_is_a_method_of_eval_listed_in_its_help(manifest, 
     assert report["instance"]["miou_full"] == pytest.approx(evaluate(manifest, grown)["instance"]["miou_full"])
     assert report["instance"]["miou_full"] != pytest.approx(evaluate(manifest, BASELINES["visible"])["instance"]
                                                              ["miou_full"])
-    assert honest_baselines() == ["visible", "convex-hull", "convex-hull-depth", "grown"]
+    assert honest_baselines() == ["visible", "convex-hull", "convex-hull-depth", "convex-hull-depth-5mm", "grown"]
 
 
 def test_an_unregistered_baseline_is_refused_and_gone_from_the_help(manifest, capsys):
     assert "grown" not in help_text(["eval"], capsys)
-    assert honest_baselines() == ["visible", "convex-hull", "convex-hull-depth"]
+    assert honest_baselines() == ["visible", "convex-hull", "convex-hull-depth", "convex-hull-depth-5mm"]
     assert main(["eval", str(manifest), "--method", "grown"]) == 2
-    assert "--method 'grown': neither a baseline (visible, convex-hull, convex-hull-depth, gt-amodal) nor an " \
-           "existing LAC-Net checkpoint file" in one_error_line(capsys)
+    assert ("--method 'grown': neither a baseline (visible, convex-hull, convex-hull-depth, "
+            "convex-hull-depth-5mm, gt-amodal) nor an existing LAC-Net checkpoint file") in one_error_line(capsys)
 
 
 def test_a_registered_visible_kind_feeds_eval_and_is_in_its_help(manifest, first_kind, tmp_path, capsys):

@@ -93,7 +93,8 @@ def test_no_trials_of_the_scene_kind(generated, capsys):
 
 def test_unknown_masks_and_bad_trials(plain, capsys):
     assert main(["grasp", "points", str(plain), "--masks", "amodal"]) == 2
-    assert ("--masks 'amodal': neither a baseline (visible, convex-hull, convex-hull-depth, gt-amodal) nor an "
+    assert ("--masks 'amodal': neither a baseline (visible, convex-hull, convex-hull-depth, "
+            "convex-hull-depth-5mm, gt-amodal) nor an "
             "existing" in one_error_line(capsys))
     assert main(["grasp", "replay", str(plain), "--masks", "visible", "--trials", "0"]) == 2
     assert "--trials 0: need >= 1" in one_error_line(capsys)

@@ -69,8 +69,8 @@ def test_the_benchmark_runs_end_to_end(benchmark):
     assert report["settings"]["frames"] == 2 and report["settings"]["occluded"]["images"] > 0
     panel_row = report["segmenter"]["panel"]
     assert panel_row["labels"] == report["settings"]["objects"] and 0 <= panel_row["hits"] <= panel_row["labels"]
-    assert set(report["amodal"]) == {"visible", "convex-hull", "convex-hull-depth", "lacnet"}
-    assert "| depth-cut hull (baseline) |" in printed
+    assert set(report["amodal"]) == {"visible", "convex-hull", "convex-hull-depth", "convex-hull-depth-5mm", "lacnet"}
+    assert "| depth-cut hull 1 cm (baseline) |" in printed and "| depth-cut hull 0.5 cm (baseline) |" in printed
     visible = report["amodal"]["visible"]
     assert visible["occluded_instances"] > 0 and visible["miou_occ"] == 0.0   # the visible mask completes nothing
     assert "## Real frames" in printed and "| **panel** |" in printed and f"> {LABELS_NOTE}\n" in printed

@@ -189,11 +189,11 @@ def test_a_baseline_added_later_is_compared_with_and_named_with_the_code_that_sc
     assert claims["heldout/miou_occ"]["against"] == "convex-hull"  # 20 > 19: the plain hull stays the better one
     assert claims["grasp/convex-hull-depth"]["leads"] == [1, 1]
     page = results.page(record)
-    assert "| depth-cut hull full / occ | LAC-Net full / occ | Good: visible / convex hull / depth-cut hull / " \
-           "LAC-Net / GT |" in page
-    assert ("Reports made after the runs, by other code, from the runs' own scenes and checkpoints: depth-cut hull "
-            "of seeds 811, 823 (source digest cccccccccccc).") in page
-    assert "| Good grasps vs the depth-cut hull centre | 5.0 vs depth-cut hull centre 4.0, +1.0" in \
+    assert ("| depth-cut hull 1 cm full / occ | LAC-Net full / occ | Good: visible / convex hull / "
+            "depth-cut hull 1 cm / LAC-Net / GT |") in page
+    assert ("Reports made after the runs, by other code, from the runs' own scenes and checkpoints: "
+            "depth-cut hull 1 cm of seeds 811, 823 (source digest cccccccccccc).") in page
+    assert "| Good grasps vs the depth-cut hull 1 cm centre | 5.0 vs depth-cut hull 1 cm centre 4.0, +1.0" in \
         results.readme_block(record)
     own = demo_folder(tmp_path / "own", 811, code=CODE)
     add_depth_cut_reports(own, full=71.0, occ=19.0, good=4, code=CODE)

@@ -114,7 +114,8 @@ def add_depth_cut(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--depth-cut", type=on_off, metavar="{on,off}", default=False,
                         help="a checkpoint's amodal masks less each pixel beyond the visible mask whose depth "
                              "shows something more than 2 cm behind the object's nearest visible pixel (the rule "
-                             "of the convex-hull-depth baseline; default off); recorded in the report")
+                             "of the convex-hull-depth baselines, which cut at 1 and 0.5 cm; default off); "
+                             "recorded in the report")
 
 
 DATASET_HELP = "the dataset: its manifest.json, or the folder that holds it"

@@ -203,7 +203,7 @@ def write_report(out: Path, *, plan, quick: bool, seed: int, minutes: dict[str, 
              "## Held-out evaluation (ground-truth visible masks)", "",
              *([f"LAC-Net's masks are cut by depth wherever this demo uses them: each loses the pixels whose "
                 f"depth lies more than {DEPTH_TOLERANCE_M * 100:.0f} cm behind the object's nearest visible "
-                "pixel (the depth-cut hull's rule).", ""] if lacnet_depth_cut(job) else []),
+                "pixel (the depth-cut hulls' rule at another tolerance).", ""] if lacnet_depth_cut(job) else []),
              eval_table(evals),
              *(["Seen and unseen object instances of the training classes (unseen: meshes no training scene has; "
                "shapes no training scene has: python -m benchmarks.unseen_classes):", "", pools]

@@ -4,10 +4,10 @@ from __future__ import annotations
 
 from dataclasses import fields
 
-from amodal.evaluation.baselines import CONVEX_HULL, CONVEX_HULL_DEPTH, GROUND_TRUTH, TITLES, VISIBLE, title
+from amodal.evaluation.baselines import CONVEX_HULL, GROUND_TRUTH, HULL_TOLERANCES_M, TITLES, VISIBLE, title
 
 GRASP_NAMES = {VISIBLE: "visible-mask centre", CONVEX_HULL: "convex-hull centre",
-               CONVEX_HULL_DEPTH: f"{title(CONVEX_HULL_DEPTH)} centre", "lacnet": "LAC-Net amodal centre",
+               **{name: f"{title(name)} centre" for name in HULL_TOLERANCES_M}, "lacnet": "LAC-Net amodal centre",
                GROUND_TRUTH: "ground-truth amodal centre"}
 EVAL_NAMES = {**{name: f"{title(name)} (baseline)" for name in TITLES}, "lacnet": "LAC-Net (cpu-small)"}
 

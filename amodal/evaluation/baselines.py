@@ -20,8 +20,14 @@ from manifests.registry import Registry
 VISIBLE = "visible"
 CONVEX_HULL = "convex-hull"
 CONVEX_HULL_DEPTH = "convex-hull-depth"
+CONVEX_HULL_DEPTH_TIGHT = "convex-hull-depth-5mm"
 GROUND_TRUTH = "gt-amodal"
-DEPTH_TOLERANCE_M = 0.02  # how far behind the object's nearest visible pixel a hidden part of it may lie
+# How far behind the object's nearest visible pixel a hidden part of it may lie: the tolerance of a
+# checkpoint's masks cut by depth (``--depth-cut on``, the demo's LAC-Net masks).
+DEPTH_TOLERANCE_M = 0.02
+# The depth-cut hulls' tolerances, chosen in the baselines' favour on generated held-out scenes
+# (docs/EXPERIMENTS.md): at 1 cm the hull scores its best mIoU occ, at 0.5 cm its best mIoU full.
+HULL_TOLERANCES_M = {CONVEX_HULL_DEPTH: 0.01, CONVEX_HULL_DEPTH_TIGHT: 0.005}
 
 
 def visible(sample: Sample, visible_masks: np.ndarray) -> np.ndarray:
@@ -76,11 +82,17 @@ class DepthCut:
         return depth_cut(sample, visible_masks, self.inner(sample, visible_masks), tolerance=self.tolerance)
 
 
-def convex_hull_depth(sample: Sample, visible_masks: np.ndarray) -> np.ndarray:
-    """Amodal = the convex hull less the pixels where the depth shows something behind the object.
-    A hull pixel outside the visible mask is dropped where its depth is farther than the object's
-    nearest visible pixel plus ``DEPTH_TOLERANCE_M`` (:func:`depth_cut`)."""
-    return depth_cut(sample, visible_masks, convex_hull(sample, visible_masks))
+class HullCutByDepth(DepthCut):
+    """The convex hull cut by depth (:func:`depth_cut`) at ``tolerance`` metres: a baseline, whose
+    docstring (its ``--help`` text) and record name the tolerance."""
+
+    def __init__(self, tolerance: float) -> None:
+        super().__init__(convex_hull, tolerance)
+        self.__name__ = f"convex_hull_depth_{tolerance * 1000:g}mm"
+        self.__doc__ = (f"Amodal = the convex hull less the pixels where the depth shows something more than "
+                        f"{tolerance * 100:g} cm behind the object. A hull pixel outside the visible mask is "
+                        "dropped where its valid depth is farther than the object's nearest visible pixel plus "
+                        "the tolerance (:func:`depth_cut`).")
 
 
 def ground_truth(sample: Sample, visible_masks: np.ndarray) -> np.ndarray:
@@ -94,10 +106,12 @@ def ground_truth(sample: Sample, visible_masks: np.ndarray) -> np.ndarray:
 BASELINES: Registry[Predictor] = Registry("baseline")
 BASELINES.register(VISIBLE, visible)
 BASELINES.register(CONVEX_HULL, convex_hull)
-BASELINES.register(CONVEX_HULL_DEPTH, convex_hull_depth)
+BASELINES.register(CONVEX_HULL_DEPTH, HullCutByDepth(HULL_TOLERANCES_M[CONVEX_HULL_DEPTH]))
+BASELINES.register(CONVEX_HULL_DEPTH_TIGHT, HullCutByDepth(HULL_TOLERANCES_M[CONVEX_HULL_DEPTH_TIGHT]))
 BASELINES.register(GROUND_TRUTH, ground_truth)
 
-TITLES = {VISIBLE: "visible", CONVEX_HULL: "convex hull", CONVEX_HULL_DEPTH: "depth-cut hull"}
+TITLES = {VISIBLE: "visible", CONVEX_HULL: "convex hull",
+          **{name: f"depth-cut hull {tolerance * 100:g} cm" for name, tolerance in HULL_TOLERANCES_M.items()}}
 
 
 def title(name: str) -> str:
