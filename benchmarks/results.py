@@ -305,7 +305,7 @@ def segmenter_cells(real: dict) -> str:
 
 def real_section(runs: list[dict]) -> list[str]:
     """The real-frames subsection of a group: the panel, and per seed the segmenter on it and
-    LAC-Net against both baselines on its occluded versions; figures that decide no claim."""
+    LAC-Net against every baseline on its occluded versions; figures that decide no claim."""
     measured = [r for r in runs if r.get("real")]
     if not measured:
         return ["Not measured for these seeds (`amodal demo --real PANEL`, or `python -m benchmarks.real_frames "
