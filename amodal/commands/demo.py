@@ -3,6 +3,9 @@ from __future__ import annotations
 
 import argparse
 
+from amodal.commands.options import positive_int
+from amodal.segment.presets import CPU_SMALL
+
 
 def register(sub: argparse._SubParsersAction) -> None:
     """Add ``demo``."""
@@ -27,6 +30,12 @@ def register(sub: argparse._SubParsersAction) -> None:
                         help="also score the demo's segmenter and LAC-Net on a folder of real RGB-D frames with "
                              "visible labels (the layout of 'amodal convert rgbd-folder'; docs/REAL_FRAMES.md): "
                              "a 'Real frames' section in the report, DIR/eval/real-frames.json")
+    parser.add_argument("--segmenter-steps", type=positive_int, default=None, metavar="N",
+                        help="train the visible-instance segmenter N steps instead of its cpu-small preset's "
+                             f"{CPU_SMALL.steps} (--quick: 2); recorded in the job. The preset is sized for the "
+                             "demo's time; the segmenter is far from converged at it: 4120 steps take about 15 "
+                             "minutes more on 2 AVX2-only cores and find about twice as many objects of real "
+                             "frames (docs/REAL_FRAMES.md)")
     parser.set_defaults(func=run)
 
 
@@ -34,6 +43,7 @@ def run(args: argparse.Namespace) -> int:
     from amodal.extras import require
     require("torch", "torchvision", "pybullet", "matplotlib")
     from amodal.demo import run_demo
-    report = run_demo(args.out, quick=args.quick, seed=args.seed, real=args.real)
+    report = run_demo(args.out, quick=args.quick, seed=args.seed, real=args.real,
+                      segmenter_steps=args.segmenter_steps)
     print(f"wrote {report}")
     return 0

@@ -3,7 +3,7 @@
 estimate of the time left starts from."""
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 
 @dataclass(frozen=True)
@@ -57,10 +57,12 @@ QUICK_CHAIN = ChainPlan(segment_steps=2, segment_batch=2, target_trials=2)
 class TimeEstimate:
     """What the demo's estimate of its time left starts from: the stages after training took
     ``later_minutes`` on a host that trained LAC-Net at ``reference_rate`` crops/s (measured:
-    docs/PERFORMANCE.md, "The demo's time"). Not part of the job: it changes no output."""
+    docs/PERFORMANCE.md, "The demo's time"), ``segmenter_minutes`` of them the segmenter's training
+    at its preset's steps. Not part of the job: it changes no output."""
 
     later_minutes: float
     reference_rate: float
+    segmenter_minutes: float
 
     def later(self, crops_per_s: float) -> float:
         """The minutes the stages after training are expected to take on a host that trains
@@ -68,5 +70,18 @@ class TimeEstimate:
         return self.later_minutes * self.reference_rate / crops_per_s
 
 
-FULL_ESTIMATE = TimeEstimate(later_minutes=9.7, reference_rate=23.0)  # an AVX2-only 2-core host, float32
-QUICK_ESTIMATE = TimeEstimate(later_minutes=0.5, reference_rate=20.0)
+FULL_ESTIMATE = TimeEstimate(later_minutes=9.7, reference_rate=23.0,  # an AVX2-only 2-core host, float32
+                             segmenter_minutes=5.0)
+QUICK_ESTIMATE = TimeEstimate(later_minutes=0.5, reference_rate=20.0, segmenter_minutes=0.1)
+
+
+def with_segmenter_steps(chain: ChainPlan, estimate: TimeEstimate, steps: int | None,
+                         preset_steps: int) -> tuple[ChainPlan, TimeEstimate]:
+    """The raw-frame stage's plan with the segmenter trained ``steps`` steps instead of
+    ``preset_steps`` (None: unchanged), and the estimate of the time left with its training
+    minutes scaled to them."""
+    if steps is None:
+        return chain, estimate
+    planned = chain.segment_steps or preset_steps
+    extra = estimate.segmenter_minutes * (steps / planned - 1)
+    return replace(chain, segment_steps=steps), replace(estimate, later_minutes=estimate.later_minutes + extra)

@@ -5,24 +5,28 @@ from pathlib import Path
 
 from amodal.demo.chain import run_chain, train_segmenter
 from amodal.demo.job import StageClock, claim, job_record, lacnet_depth_cut, lacnet_predictor
-from amodal.demo.plan import FULL, FULL_CHAIN, FULL_ESTIMATE, QUICK, QUICK_CHAIN, QUICK_ESTIMATE
+from amodal.demo.plan import FULL, FULL_CHAIN, FULL_ESTIMATE, QUICK, QUICK_CHAIN, QUICK_ESTIMATE, with_segmenter_steps
 from amodal.demo.real_frames import check_panel, demo_panel_report
 from amodal.demo.replays import GraspJob, replay_jobs
 from amodal.demo.report import write_report
 from amodal.demo.stages import baseline_evals, evaluate_lacnet, generate, scene_data, train
 from amodal.evaluation.reuse import cached, made_from
 from amodal.runtime import package_version
+from amodal.segment.presets import CPU_SMALL
 
 
-def run_demo(out: str | Path, *, quick: bool = False, seed: int = 0, real: str | Path | None = None) -> Path:
+def run_demo(out: str | Path, *, quick: bool = False, seed: int = 0, real: str | Path | None = None,
+             segmenter_steps: int | None = None) -> Path:
     """Run every stage into ``out``, scoring the models on the real frames of the folder ``real``
-    too when given (``amodal.demo.real_frames``); returns the path of ``report.md``."""
+    too when given (``amodal.demo.real_frames``), the segmenter trained ``segmenter_steps`` steps
+    (None: its preset's); returns the path of ``report.md``."""
     from amodal.browse import SiteConfig, build_site
     from amodal.evaluation import GROUND_TRUTH
     out = Path(out)
     if real is not None:
         check_panel(Path(real))  # before the long stages, not after them
     plan, chain_plan, estimate = (QUICK, QUICK_CHAIN, QUICK_ESTIMATE) if quick else (FULL, FULL_CHAIN, FULL_ESTIMATE)
+    chain_plan, estimate = with_segmenter_steps(chain_plan, estimate, segmenter_steps, CPU_SMALL.steps)
     out.mkdir(parents=True, exist_ok=True)
     job = job_record(seed=seed, quick=quick, plan=plan, chain_plan=chain_plan, version=package_version())
     claim(out, job)
