@@ -30,6 +30,7 @@ def test_quick_demo_writes_the_report(quick_demo):
         assert heading in report
     assert "| setting | value |\n|---|---|\n| training scenes | 3 |\n" in report
     assert "| objects per scene | 2 to 3 |" in report and "DemoPlan(" not in report
+    assert "| segmenter training steps | 2 |" in report
     stages = json.loads((out / "stages.json").read_text())
     assert list(stages) == [f"[{i}/6]" for i in range(1, 7)]
     assert "| seed | 0 |" in report and "| cpu isa | " in report and "| amp | " in report

@@ -18,13 +18,15 @@ PLAN_LABELS = {"train_scenes": "training scenes", "heldout_scenes": "held-out sc
                "grasp_scenes": "grasp scenes (one object each)", "val_images": "validation images"}
 
 
-def plan_table(plan) -> str:
-    """The demo's settings (a dataclass, ``amodal.demo.plan.DemoPlan``) as a two-column table."""
+def plan_table(plan, extra: dict[str, str] | None = None) -> str:
+    """The demo's settings (a dataclass, ``amodal.demo.plan.DemoPlan``) and the ``extra`` rows
+    (label -> value) as a two-column table."""
     lines = ["| setting | value |", "|---|---|"]
     for f in fields(plan):
         value = getattr(plan, f.name)
         text = " to ".join(map(str, value)) if isinstance(value, tuple) else str(value)
         lines.append(f"| {PLAN_LABELS.get(f.name, f.name.replace('_', ' '))} | {text} |")
+    lines += [f"| {label} | {value} |" for label, value in (extra or {}).items()]
     return "\n".join(lines) + "\n"
 
 
