@@ -33,9 +33,9 @@ def register(sub: argparse._SubParsersAction) -> None:
     parser.add_argument("--segmenter-steps", type=positive_int, default=None, metavar="N",
                         help="train the visible-instance segmenter N steps instead of its cpu-small preset's "
                              f"{CPU_SMALL.steps} (--quick: 2); recorded in the job. The preset is sized for the "
-                             "demo's time; the segmenter is far from converged at it: 4120 steps take about 15 "
-                             "minutes more on 2 AVX2-only cores and find about twice as many objects of real "
-                             "frames (docs/REAL_FRAMES.md)")
+                             "demo's time; the segmenter is far from converged at it: 4120 steps take about 16 "
+                             "minutes more on 2 AVX2-only cores and find two to three times as many objects of "
+                             "real frames (docs/REAL_FRAMES.md)")
     parser.set_defaults(func=run)
 
 
