@@ -146,11 +146,11 @@ def test_a_folder_without_a_readable_job_record_is_an_input_error_naming_the_fil
 
 def test_more_segmenter_steps_are_planned_and_lengthen_the_estimate_in_proportion():
     from amodal.demo.plan import with_segmenter_steps
-    assert with_segmenter_steps(FULL_CHAIN, FULL_ESTIMATE, None, 1030) == (FULL_CHAIN, FULL_ESTIMATE)
-    chain, estimate = with_segmenter_steps(FULL_CHAIN, FULL_ESTIMATE, 4120, 1030)
+    assert with_segmenter_steps(FULL_CHAIN, FULL_ESTIMATE, None) == (FULL_CHAIN, FULL_ESTIMATE)
+    chain, estimate = with_segmenter_steps(FULL_CHAIN, FULL_ESTIMATE, 4120)
     assert chain == replace(FULL_CHAIN, segment_steps=4120)
     assert estimate.later_minutes == pytest.approx(FULL_ESTIMATE.later_minutes + 3 * FULL_ESTIMATE.segmenter_minutes)
-    chain, _ = with_segmenter_steps(QUICK_CHAIN, FULL_ESTIMATE, 4, 1030)
+    chain, _ = with_segmenter_steps(QUICK_CHAIN, FULL_ESTIMATE, 4)
     assert chain.segment_steps == 4, "the quick plan's own steps are the ones replaced"
 
 

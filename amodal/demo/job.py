@@ -27,7 +27,6 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 from amodal.code_record import code_record
-from amodal.segment.presets import CPU_SMALL
 from manifests import atomic
 from manifests.errors import InputError
 
@@ -74,12 +73,6 @@ def lacnet_predictor(job: dict, checkpoint: Path, **options: Any) -> Predictor:
     ``amodal.predictors.resolve``'s other ``options`` (``device``, ``flip_average``)."""
     from amodal.predictors import resolve
     return resolve(str(checkpoint), depth_cut=lacnet_depth_cut(job), **options)
-
-
-def segmenter_steps(job: dict) -> int:
-    """The steps the job's raw-frame stage trains the segmenter: its chain plan's, else the
-    ``cpu-small`` preset's."""
-    return job.get("chain_plan", {}).get("segment_steps") or CPU_SMALL.steps
 
 
 def read_job(out: Path) -> dict:

@@ -5,6 +5,8 @@ from __future__ import annotations
 
 from dataclasses import dataclass, replace
 
+from amodal.segment.presets import CPU_SMALL
+
 
 @dataclass(frozen=True)
 class DemoPlan:
@@ -75,13 +77,17 @@ FULL_ESTIMATE = TimeEstimate(later_minutes=9.7, reference_rate=23.0,  # an AVX2-
 QUICK_ESTIMATE = TimeEstimate(later_minutes=0.5, reference_rate=20.0, segmenter_minutes=0.1)
 
 
-def with_segmenter_steps(chain: ChainPlan, estimate: TimeEstimate, steps: int | None,
-                         preset_steps: int) -> tuple[ChainPlan, TimeEstimate]:
-    """The raw-frame stage's plan with the segmenter trained ``steps`` steps instead of
-    ``preset_steps`` (None: unchanged), and the estimate of the time left with its training
-    minutes scaled to them."""
+def segmenter_steps(chain: ChainPlan) -> int:
+    """The steps the raw-frame stage ``chain`` trains the segmenter: its own, else the ``cpu-small``
+    preset's."""
+    return chain.segment_steps or CPU_SMALL.steps
+
+
+def with_segmenter_steps(chain: ChainPlan, estimate: TimeEstimate,
+                         steps: int | None) -> tuple[ChainPlan, TimeEstimate]:
+    """The raw-frame stage's plan with the segmenter trained ``steps`` steps instead of the plan's
+    (None: unchanged), and the estimate of the time left with its training minutes scaled to them."""
     if steps is None:
         return chain, estimate
-    planned = chain.segment_steps or preset_steps
-    extra = estimate.segmenter_minutes * (steps / planned - 1)
+    extra = estimate.segmenter_minutes * (steps / segmenter_steps(chain) - 1)
     return replace(chain, segment_steps=steps), replace(estimate, later_minutes=estimate.later_minutes + extra)

@@ -184,14 +184,8 @@ def write_report(out: Path, *, plan, quick: bool, seed: int, minutes: dict[str, 
     (:func:`amodal.demo.real_frames.panel_report`) when given; returns the markdown report's path. The
     Settings section shows the ``plan``, the ``seed``, the recipe and the code of the folder's job
     record, this host and the ``minutes`` of each stage."""
-    from amodal.demo.job import (
-        host_settings,
-        lacnet_depth_cut,
-        lacnet_predictor,
-        read_job,
-        recipe_hash,
-        segmenter_steps,
-    )
+    from amodal.demo.job import host_settings, lacnet_depth_cut, lacnet_predictor, read_job, recipe_hash
+    from amodal.demo.plan import ChainPlan, segmenter_steps
     from amodal.demo.report_chain import chain_section
     from amodal.demo.report_html import write_html
     from amodal.demo.report_real import real_section
@@ -204,8 +198,9 @@ def write_report(out: Path, *, plan, quick: bool, seed: int, minutes: dict[str, 
     grasp_figure(grasps, figures / "grasps.png")
     pools = pool_table(evals)
     heldout_scenes = scenes_of(heldout)
+    steps = segmenter_steps(ChainPlan(**job["chain_plan"]))
     lines = [f"# amodal demo{' (--quick)' if quick else ''}", "",
-             "## Settings", "", plan_table(plan, {"segmenter training steps": str(segmenter_steps(job))}),
+             "## Settings", "", plan_table(plan, {"segmenter training steps": str(steps)}),
              run_table(seed, recipe_hash(job), job.get("code"), host_settings(), minutes),
              "## Held-out evaluation (ground-truth visible masks)", "",
              *([f"LAC-Net's masks are cut by depth wherever this demo uses them: each loses the pixels whose "

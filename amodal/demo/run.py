@@ -12,7 +12,6 @@ from amodal.demo.report import write_report
 from amodal.demo.stages import baseline_evals, evaluate_lacnet, generate, scene_data, train
 from amodal.evaluation.reuse import cached, made_from
 from amodal.runtime import package_version
-from amodal.segment.presets import CPU_SMALL
 
 
 def run_demo(out: str | Path, *, quick: bool = False, seed: int = 0, real: str | Path | None = None,
@@ -26,7 +25,7 @@ def run_demo(out: str | Path, *, quick: bool = False, seed: int = 0, real: str |
     if real is not None:
         check_panel(Path(real))  # before the long stages, not after them
     plan, chain_plan, estimate = (QUICK, QUICK_CHAIN, QUICK_ESTIMATE) if quick else (FULL, FULL_CHAIN, FULL_ESTIMATE)
-    chain_plan, estimate = with_segmenter_steps(chain_plan, estimate, segmenter_steps, CPU_SMALL.steps)
+    chain_plan, estimate = with_segmenter_steps(chain_plan, estimate, segmenter_steps)
     out.mkdir(parents=True, exist_ok=True)
     job = job_record(seed=seed, quick=quick, plan=plan, chain_plan=chain_plan, version=package_version())
     claim(out, job)
