@@ -1,5 +1,6 @@
 """What every ``amodal`` process shares: its logging and quiet-PyBullet set-up, the package's
-version, and running a function in a fresh process set up the same way (the demo's stages)."""
+version, and running a function in a fresh process set up the same way (the demo's stages), to
+the end or beside the caller with a share of the cores."""
 from __future__ import annotations
 
 import functools
@@ -7,7 +8,10 @@ import logging
 import sys
 from collections.abc import Callable
 from importlib.metadata import PackageNotFoundError, version
-from typing import Any
+from typing import TYPE_CHECKING, Any
+
+if TYPE_CHECKING:
+    from manifests.worker_pool import ChildCall
 
 
 def package_version() -> str:
@@ -37,3 +41,34 @@ def in_stage_process(fn: Callable[..., Any], *args: Any) -> Any:
     stage starts from a small process."""
     from manifests.worker_pool import call_in_child
     return call_in_child(fn, *args, initializer=same_set_up())
+
+
+def in_background_process(fn: Callable[..., Any], *args: Any) -> ChildCall:
+    """``fn(*args)`` started in a fresh process set up as this one, left to run while this one goes
+    on (``ChildCall.result`` waits for it); its progress is logged as lines, not drawn as a bar
+    that would fight this process's bar on a terminal."""
+    from manifests.worker_pool import ChildCall
+    return ChildCall(fn, *args, initializer=functools.partial(_log_progress_lines, same_set_up()))
+
+
+def _log_progress_lines(set_up: Callable[[], None]) -> None:
+    """A background process's set-up: ``set_up``, then progress as log lines (``manifests.progress``)."""
+    import os
+
+    from manifests.progress import LINES_ENV
+    set_up()
+    os.environ[LINES_ENV] = "1"
+
+
+def with_threads(threads: int, fn: Callable[..., Any], *args: Any) -> Any:
+    """``fn(*args)`` with torch limited to ``threads`` threads: for a process that shares the cores
+    with another (two one-thread trainers on two cores beat one after the other at two threads)."""
+    import torch
+    torch.set_num_threads(threads)
+    return fn(*args)
+
+
+def shared_threads(jobs: int) -> int:
+    """The torch threads of each of ``jobs`` processes that share this machine's cores."""
+    import os
+    return max(1, (os.cpu_count() or 1) // jobs)

@@ -5,6 +5,9 @@ When stderr is not a terminal (a batch job's log file), progress is logged (logg
 ``AMODAL_PROGRESS_SECONDS`` seconds (default 30) and one at the end::
 
     generate: 12/40 (30%), 0.52 scene/s, ETA 00:54
+
+``AMODAL_PROGRESS_LINES=1`` logs the lines on a terminal too (a process running beside another
+that draws its bar there).
 """
 from __future__ import annotations
 
@@ -20,6 +23,7 @@ from manifests.errors import ConfigError
 
 T = TypeVar("T")
 INTERVAL_ENV = "AMODAL_PROGRESS_SECONDS"
+LINES_ENV = "AMODAL_PROGRESS_LINES"
 DEFAULT_INTERVAL = 30.0
 
 log = logging.getLogger(__name__)
@@ -85,10 +89,10 @@ def progress(items: Iterable[T] | None, *, total: int | None = None, desc: str =
     """Wrap ``items`` in a progress display with rate (``unit``/s) and ETA; iterate the result or
     call ``update``. ``initial`` counts work done before (a resumed job), not in the rate.
 
-    ``enabled=None``: a bar when stderr is a terminal, else log lines (see the module docstring);
-    ``True``: a bar; ``False``: nothing.
+    ``enabled=None``: a bar when stderr is a terminal (unless ``AMODAL_PROGRESS_LINES=1``), else
+    log lines (see the module docstring); ``True``: a bar; ``False``: nothing.
     """
-    if enabled is None and not sys.stderr.isatty():
+    if enabled is None and (not sys.stderr.isatty() or os.environ.get(LINES_ENV) == "1"):
         return LogProgress(items, total=total, desc=desc, unit=unit, initial=initial, file=_Discard(),
                            mininterval=log_interval(), miniters=1, smoothing=0)
     return tqdm(items, total=total, desc=desc, unit=unit, initial=initial, disable=enabled is False,

@@ -90,3 +90,60 @@ def call_in_child(fn: Callable[..., Any], *args: Any, initializer: Callable[[], 
     """``fn(*args)`` run in a fresh spawned process (``initializer`` first), its exception raised
     here: what the call allocates is given back when it returns, whatever it leaves behind."""
     return dict(run_unordered(fn, [args], workers=1, calls_per_worker=1, initializer=initializer))[0]
+
+
+class ChildCall:
+    """``fn(*args)`` started in a fresh spawned process (``initializer`` first) and left to run
+    while the caller goes on: :meth:`result` waits for its value (its exception raised here, a
+    child that died without one as a RuntimeError); :meth:`stop` ends it at once. Used as a
+    context manager, leaving the block stops a call still running."""
+
+    def __init__(self, fn: Callable[..., Any], *args: Any, initializer: Callable[[], None] | None = None) -> None:
+        ctx = multiprocessing.get_context("spawn")
+        self._receive, send = ctx.Pipe(duplex=False)
+        self._process = ctx.Process(target=_call_and_send, args=(send, os.getpid(), initializer, fn, args),
+                                    daemon=True)
+        self._process.start()
+        send.close()  # the child holds the only sending end: its death ends the pipe
+
+    def result(self) -> Any:
+        """The call's value once it returns."""
+        try:
+            ok, value, child_traceback = self._receive.recv()
+        except EOFError:
+            self._process.join()
+            raise RuntimeError(f"a child process died before its call returned (exit code "
+                               f"{self._process.exitcode})") from None
+        finally:
+            self.stop()
+        if not ok:
+            value.add_note("in the child process:\n" + child_traceback)
+            raise value
+        return value
+
+    def stop(self) -> None:
+        """End the child (at once if it is still running) and release the pipe."""
+        if self._process.is_alive():
+            self._process.terminate()
+        self._process.join()
+        self._receive.close()
+
+    def __enter__(self) -> ChildCall:
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.stop()
+
+
+def _call_and_send(send: Any, parent: int, initializer: Callable[[], None] | None,
+                   fn: Callable[..., Any], args: tuple) -> None:
+    """A :class:`ChildCall`'s process: set up as a worker, call, send ``(ok, value or exception,
+    traceback text)`` (the parent adds the text to the exception as a note: pickling drops notes)."""
+    import traceback
+    _start_worker(parent, initializer)
+    try:
+        message = (True, fn(*args), "")
+    except BaseException as error:  # any failure goes back to the parent, which raises it
+        message = (False, error, traceback.format_exc())
+    send.send(message)
+    send.close()

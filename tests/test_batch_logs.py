@@ -18,7 +18,7 @@ import pytest
 from grasp_fixtures import box_sample, write_manifest
 
 from manifests.errors import ConfigError
-from manifests.progress import INTERVAL_ENV, log_interval, progress, progress_line
+from manifests.progress import INTERVAL_ENV, LINES_ENV, log_interval, progress, progress_line
 
 ROOT = Path(__file__).resolve().parents[1]
 BANNER = "pybullet build time"
@@ -66,23 +66,31 @@ def _read(fd: int) -> bytes:
         return b""
 
 
-def test_a_terminal_still_gets_the_bar():
-    """On a terminal the same loop draws tqdm's bar (carriage returns, a bar, rate), not log lines."""
+def _on_a_terminal(**env: str) -> str:
+    """What a three-step progress loop run in a child process with stderr on a terminal shows."""
     main, child = pty.openpty()
     fcntl.ioctl(child, termios.TIOCSWINSZ, struct.pack("HHHH", 24, 100, 0, 0))  # 24 rows of 100 columns
     code = ("import logging, sys; logging.basicConfig(level=logging.INFO, stream=sys.stderr); "
             "from manifests.progress import progress\nfor _ in progress(range(3), desc='steps', unit='step'): pass")
     done = subprocess.run([sys.executable, "-c", code], cwd=ROOT, stderr=child,
-                          env=dict(os.environ, **{INTERVAL_ENV: "0"}))
+                          env=dict(os.environ, **{INTERVAL_ENV: "0"}, **env))
     os.close(child)
     chunks = []
     while chunk := _read(main):
         chunks.append(chunk)
     os.close(main)
     assert done.returncode == 0
-    text = b"".join(chunks).decode()
+    return b"".join(chunks).decode()
+
+
+def test_a_terminal_still_gets_the_bar_unless_lines_are_asked_for():
+    """On a terminal the same loop draws tqdm's bar (carriage returns, a bar, rate), not log lines;
+    with AMODAL_PROGRESS_LINES=1 (a process beside another's bar) it logs lines there too."""
+    text = _on_a_terminal()
     assert "\r" in text and re.search(r"steps: 100%\|█+\| 3/3 \[", text), text
     assert "INFO" not in text
+    lines = _on_a_terminal(**{LINES_ENV: "1"})
+    assert "steps: 0/3 (0%)" in lines and "steps: 3/3 (100%)" in lines and "|" not in lines, lines
 
 
 def test_lines_come_at_most_once_per_interval(monkeypatch, caplog):

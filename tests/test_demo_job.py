@@ -144,12 +144,15 @@ def test_a_folder_without_a_readable_job_record_is_an_input_error_naming_the_fil
     assert read_job(tmp_path / "new")["seed"] == 0
 
 
-def test_more_segmenter_steps_are_planned_and_lengthen_the_estimate_in_proportion():
-    from amodal.demo.plan import with_segmenter_steps
+def test_more_segmenter_steps_are_planned_and_lengthen_the_estimate_in_proportion_fewer_save_nothing():
+    from amodal.demo.plan import segmenter_steps, with_segmenter_steps
     assert with_segmenter_steps(FULL_CHAIN, FULL_ESTIMATE, None) == (FULL_CHAIN, FULL_ESTIMATE)
-    chain, estimate = with_segmenter_steps(FULL_CHAIN, FULL_ESTIMATE, 4120)
-    assert chain == replace(FULL_CHAIN, segment_steps=4120)
-    assert estimate.later_minutes == pytest.approx(FULL_ESTIMATE.later_minutes + 3 * FULL_ESTIMATE.segmenter_minutes)
+    planned = segmenter_steps(FULL_CHAIN)
+    chain, estimate = with_segmenter_steps(FULL_CHAIN, FULL_ESTIMATE, 3 * planned)
+    assert chain == replace(FULL_CHAIN, segment_steps=3 * planned)
+    assert estimate.later_minutes == pytest.approx(FULL_ESTIMATE.later_minutes + 2 * FULL_ESTIMATE.segmenter_minutes)
+    chain, estimate = with_segmenter_steps(FULL_CHAIN, FULL_ESTIMATE, planned // 2)
+    assert (chain.segment_steps, estimate) == (planned // 2, FULL_ESTIMATE), "it trains beside LAC-Net"
     chain, _ = with_segmenter_steps(QUICK_CHAIN, FULL_ESTIMATE, 4)
     assert chain.segment_steps == 4, "the quick plan's own steps are the ones replaced"
 

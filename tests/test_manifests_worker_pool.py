@@ -113,3 +113,31 @@ def _connect_then_sleep(address: str) -> None:
     client.connect(address)
     client.sendall(str(os.getpid()).encode())
     time.sleep(60)
+
+
+def test_a_child_call_runs_beside_the_caller_and_returns_its_value():
+    from manifests.worker_pool import ChildCall
+    with ChildCall(_pid_and_value, 5) as call:
+        pid, value = call.result()
+    assert (value, pid != os.getpid()) == (25, True)
+
+
+def test_a_child_calls_exception_is_raised_whole_with_the_childs_traceback():
+    from manifests.errors import ConfigError
+    from manifests.worker_pool import ChildCall
+    with pytest.raises(ConfigError, match=r"^batch_size=4: need 1..3") as raised:
+        ChildCall(_bad_config, 4).result()
+    assert raised.value.field == "batch_size"
+    assert any("_bad_config" in note for note in raised.value.__notes__)
+
+
+def test_a_child_that_dies_without_an_answer_is_an_error_and_stop_ends_a_running_one():
+    import time
+
+    from manifests.worker_pool import ChildCall
+    with pytest.raises(RuntimeError, match="died before its call returned .exit code 3"):
+        ChildCall(os._exit, 3).result()
+    call = ChildCall(time.sleep, 60)
+    started = time.monotonic()
+    call.stop()
+    assert time.monotonic() - started < 30 and not call._process.is_alive()

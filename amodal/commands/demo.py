@@ -4,7 +4,7 @@ from __future__ import annotations
 import argparse
 
 from amodal.commands.options import positive_int
-from amodal.segment.presets import CPU_SMALL
+from amodal.demo.plan import FULL_CHAIN, segmenter_steps
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -31,11 +31,12 @@ def register(sub: argparse._SubParsersAction) -> None:
                              "visible labels (the layout of 'amodal convert rgbd-folder'; docs/REAL_FRAMES.md): "
                              "a 'Real frames' section in the report, DIR/eval/real-frames.json")
     parser.add_argument("--segmenter-steps", type=positive_int, default=None, metavar="N",
-                        help="train the visible-instance segmenter N steps instead of its cpu-small preset's "
-                             f"{CPU_SMALL.steps} (--quick: 2); recorded in the job. The preset is sized for the "
-                             "demo's time; the segmenter is far from converged at it: 4120 steps take about 16 "
-                             "minutes more on 2 AVX2-only cores and find two to three times as many objects of "
-                             "real frames (docs/REAL_FRAMES.md)")
+                        help=f"train the visible-instance segmenter N steps instead of the demo's "
+                             f"{segmenter_steps(FULL_CHAIN)} (--quick: 2); recorded in the job. It trains beside "
+                             "LAC-Net and ends about when LAC-Net does: fewer steps save no time, each step past "
+                             "them adds about 0.34 s on 2 AVX2-only cores. It is far from converged: trained "
+                             "4120 steps it found 11 and 10 of the 26 objects of real frames where 2060 found 8 "
+                             "and 7 (docs/REAL_FRAMES.md)")
     parser.set_defaults(func=run)
 
 

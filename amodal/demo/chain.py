@@ -21,7 +21,7 @@ from amodal.demo.plan import ChainPlan
 from amodal.demo.replays import GraspJob, replay_jobs
 from amodal.evaluation.baselines import VISIBLE, honest_baselines
 from amodal.evaluation.reuse import cached, made_from
-from amodal.runtime import in_stage_process
+from amodal.runtime import with_threads
 from manifests import atomic
 from manifests.shard import sha256_file
 
@@ -34,9 +34,10 @@ DETECTED_VISIBLE = "detected-visible"  # segmenter -> visible centre
 TRUTH = "truth"            # ground-truth visible masks -> ground-truth amodal centre
 
 
-def train_segmenter(out: Path, manifest: Path, plan: ChainPlan, *, seed: int) -> Path:
-    """Train the ``cpu-small`` segmenter on ``manifest`` in a process of its own (resumes a killed
-    run); returns its checkpoint."""
+def train_segmenter(out: Path, manifest: Path, plan: ChainPlan, *, seed: int, threads: int) -> Path:
+    """Train the ``cpu-small`` segmenter on ``manifest`` with ``threads`` torch threads (resumes a
+    killed run; returns at once when an earlier run finished it); returns its checkpoint. The demo
+    runs it in a background process beside LAC-Net's training (``amodal.runtime.in_background_process``)."""
     from amodal.segment.train import TrainConfig, train
     from lacnet.training import logged_steps
     checkpoint = out / "checkpoint.pt"
@@ -44,7 +45,7 @@ def train_segmenter(out: Path, manifest: Path, plan: ChainPlan, *, seed: int) ->
                                      batch_size=plan.segment_batch, seed=seed, split=None)
     done = logged_steps(out / "metrics.jsonl", config.steps)
     if done < config.steps or not checkpoint.exists():
-        in_stage_process(functools.partial(train, resume=checkpoint.exists()), config)
+        with_threads(threads, functools.partial(train, resume=checkpoint.exists()), config)
     return checkpoint
 
 

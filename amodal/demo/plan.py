@@ -47,20 +47,21 @@ class ChainPlan:
     target_trials: int
 
 
-# The segmenter's training is most of the stage; its steps are what its F@.75 rests on (it is
-# under-trained from random initialisation). A target the detections do not name costs no
-# simulation, so 60 targets cost little more than 30 and give the chain more found targets to be
-# compared on.
-FULL_CHAIN = ChainPlan(segment_steps=None, segment_batch=None, target_trials=60)
+# The segmenter trains beside LAC-Net (``amodal.demo.run``), at 1,030 steps (the ``cpu-small``
+# preset's) it was held back by its budget on real frames, and 2,060 end about when LAC-Net's 600
+# do (docs/EXPERIMENTS.md, recipe v5). A target the detections do not name costs no simulation, so
+# 60 targets cost little more than 30 and give the chain more found targets to be compared on.
+FULL_CHAIN = ChainPlan(segment_steps=2060, segment_batch=None, target_trials=60)
 QUICK_CHAIN = ChainPlan(segment_steps=2, segment_batch=2, target_trials=2)
 
 
 @dataclass(frozen=True)
 class TimeEstimate:
     """What the demo's estimate of its time left starts from: the stages after training took
-    ``later_minutes`` on a host that trained LAC-Net at ``reference_rate`` crops/s (measured:
-    docs/PERFORMANCE.md, "The demo's time"), ``segmenter_minutes`` of them the segmenter's training
-    at its preset's steps. Not part of the job: it changes no output."""
+    ``later_minutes`` on a host that trained LAC-Net at ``reference_rate`` crops/s beside the
+    segmenter (measured: docs/PERFORMANCE.md, "The demo's time"); the segmenter's training at the
+    plan's steps took ``segmenter_minutes``, ending with LAC-Net's. Not part of the job: it changes
+    no output."""
 
     later_minutes: float
     reference_rate: float
@@ -72,8 +73,8 @@ class TimeEstimate:
         return self.later_minutes * self.reference_rate / crops_per_s
 
 
-FULL_ESTIMATE = TimeEstimate(later_minutes=9.7, reference_rate=23.0,  # an AVX2-only 2-core host, float32
-                             segmenter_minutes=5.0)
+FULL_ESTIMATE = TimeEstimate(later_minutes=4.9, reference_rate=13.0,  # an AVX2-only 2-core host, float32, one thread
+                             segmenter_minutes=11.8)
 QUICK_ESTIMATE = TimeEstimate(later_minutes=0.5, reference_rate=20.0, segmenter_minutes=0.1)
 
 
@@ -86,8 +87,9 @@ def segmenter_steps(chain: ChainPlan) -> int:
 def with_segmenter_steps(chain: ChainPlan, estimate: TimeEstimate,
                          steps: int | None) -> tuple[ChainPlan, TimeEstimate]:
     """The raw-frame stage's plan with the segmenter trained ``steps`` steps instead of the plan's
-    (None: unchanged), and the estimate of the time left with its training minutes scaled to them."""
+    (None: unchanged), and the estimate of the time left lengthened by the steps past the plan's
+    (fewer save nothing: the segmenter trains beside LAC-Net)."""
     if steps is None:
         return chain, estimate
-    extra = estimate.segmenter_minutes * (steps / segmenter_steps(chain) - 1)
+    extra = estimate.segmenter_minutes * max(0.0, steps / segmenter_steps(chain) - 1)
     return replace(chain, segment_steps=steps), replace(estimate, later_minutes=estimate.later_minutes + extra)

@@ -1,8 +1,10 @@
 """``amodal demo``'s every stage, in order, into one demo folder (``amodal.demo``)."""
 from __future__ import annotations
 
+import functools
 from pathlib import Path
 
+from amodal.demo import plan as plans
 from amodal.demo.chain import run_chain, train_segmenter
 from amodal.demo.job import StageClock, claim, job_record, lacnet_depth_cut, lacnet_predictor
 from amodal.demo.plan import FULL, FULL_CHAIN, FULL_ESTIMATE, QUICK, QUICK_CHAIN, QUICK_ESTIMATE, with_segmenter_steps
@@ -11,7 +13,7 @@ from amodal.demo.replays import GraspJob, replay_jobs
 from amodal.demo.report import write_report
 from amodal.demo.stages import baseline_evals, evaluate_lacnet, generate, scene_data, train
 from amodal.evaluation.reuse import cached, made_from
-from amodal.runtime import package_version
+from amodal.runtime import in_background_process, package_version, shared_threads
 
 
 def run_demo(out: str | Path, *, quick: bool = False, seed: int = 0, real: str | Path | None = None,
@@ -36,19 +38,25 @@ def run_demo(out: str | Path, *, quick: bool = False, seed: int = 0, real: str |
     train_m, heldout_m = scene_data(out / "data", plan, seed=seed)
     grasp_m = generate(out / "data/grasp", plan, seed=seed + 2, scenes=plan.grasp_scenes, single=True,
                        instances="mixed")
-    clock.stage("[2/6] training LAC-Net (cpu-small, %d steps at %dx%d)", plan.steps, plan.size, plan.size)
-    checkpoint = train(out / "run", train_m, heldout_m, plan, estimate, seed=seed)
-    clock.stage("[3/6] evaluating on the held-out scenes")
-    evals = baseline_evals(out, heldout_m)
-    baselines = list(evals)
-    evals["lacnet"] = cached(out / "eval/lacnet.json", lacnet_predictor(job, checkpoint), made_from(heldout_m),
-                             lambda p: evaluate_lacnet(heldout_m, p, checkpoint, out / "eval/lacnet-predictions"))
-    clock.stage("[4/6] replaying grasps on single-object foam scenes")
-    grasps = replay_jobs(out / "grasp", grasp_m, {**{name: GraspJob(name) for name in baselines},
-                                                  "lacnet": GraspJob(str(checkpoint), depth_cut=cut),
-                                                  GROUND_TRUTH: GraspJob(GROUND_TRUTH)})
-    clock.stage("[5/6] raw frames: training the segmenter, detected visible masks, text-target grasps")
-    segmenter = train_segmenter(out / "segment", train_m, chain_plan, seed=seed)
+    clock.stage("[2/6] training LAC-Net (cpu-small, %d steps at %dx%d) and beside it the segmenter (%d steps)",
+                plan.steps, plan.size, plan.size, plans.segmenter_steps(chain_plan))
+    # Two one-thread trainers side by side on two cores finish sooner than one after the other at
+    # two threads each (docs/PERFORMANCE.md); the segmenter may go on through stages 3 and 4.
+    threads = shared_threads(2)
+    with in_background_process(functools.partial(train_segmenter, out / "segment", train_m, chain_plan,
+                                                 seed=seed, threads=threads)) as segmenter_training:
+        checkpoint = train(out / "run", train_m, heldout_m, plan, estimate, seed=seed, threads=threads)
+        clock.stage("[3/6] evaluating on the held-out scenes")
+        evals = baseline_evals(out, heldout_m)
+        baselines = list(evals)
+        evals["lacnet"] = cached(out / "eval/lacnet.json", lacnet_predictor(job, checkpoint), made_from(heldout_m),
+                                 lambda p: evaluate_lacnet(heldout_m, p, checkpoint, out / "eval/lacnet-predictions"))
+        clock.stage("[4/6] replaying grasps on single-object foam scenes")
+        grasps = replay_jobs(out / "grasp", grasp_m, {**{name: GraspJob(name) for name in baselines},
+                                                      "lacnet": GraspJob(str(checkpoint), depth_cut=cut),
+                                                      GROUND_TRUTH: GraspJob(GROUND_TRUTH)})
+        clock.stage("[5/6] raw frames: the segmenter's training, detected visible masks, text-target grasps")
+        segmenter = segmenter_training.result()
     chain = run_chain(out, heldout=heldout_m, lacnet=checkpoint, segmenter=segmenter, plan=chain_plan,
                       depth_cut=cut)
     clock.stage("[6/6] writing the report and the browser of the held-out scenes")

@@ -12,7 +12,7 @@ from typing import TYPE_CHECKING
 
 from amodal.demo.job import watch_training
 from amodal.demo.plan import GRASP_COVER, GRASP_FOAM_DEPTH, DemoPlan, TimeEstimate
-from amodal.runtime import in_stage_process, package_version
+from amodal.runtime import in_stage_process, package_version, with_threads
 
 if TYPE_CHECKING:
     from amodal.evaluation import Predictor
@@ -50,10 +50,10 @@ def scene_data(out: Path, plan: DemoPlan, *, seed: int) -> tuple[Path, Path]:
 
 
 def train(out: Path, manifest: Path, heldout: Path, plan: DemoPlan, estimate: TimeEstimate, *,
-          seed: int = 0) -> Path:
+          seed: int = 0, threads: int) -> Path:
     """Train LAC-Net with the ``cpu-small`` preset (resized by the plan) from initialisation and
-    data order ``seed``, logging the whole demo's time left from ``estimate``; returns the
-    checkpoint."""
+    data order ``seed`` with ``threads`` torch threads, logging the whole demo's time left from
+    ``estimate``; returns the checkpoint."""
     from amodal.evaluation.validation import instance_validation
     from lacnet.train import TrainConfig
     from lacnet.train import train as run_training
@@ -69,8 +69,8 @@ def train(out: Path, manifest: Path, heldout: Path, plan: DemoPlan, estimate: Ti
         watch = watch_training(out / "metrics.jsonl", steps=plan.steps, batch_size=plan.batch_size,
                                rest=estimate.later)
         try:
-            in_stage_process(functools.partial(run_training, resume=checkpoint.exists(),
-                                               validate=instance_validation(config)), config)
+            in_stage_process(functools.partial(with_threads, threads, functools.partial(
+                run_training, resume=checkpoint.exists(), validate=instance_validation(config))), config)
         finally:
             watch.set()
     return checkpoint
