@@ -22,6 +22,7 @@ from concurrent.futures import FIRST_COMPLETED, Future, ProcessPoolExecutor, wai
 from typing import Any
 
 ORPHAN_CHECK_SECONDS = 1.0
+EXIT_GRACE_SECONDS = 60.0  # how long a ChildCall whose call returned may take to exit before it is ended
 
 
 def _exit_when_orphaned(parent: int) -> None:
@@ -101,8 +102,8 @@ class ChildCall:
     def __init__(self, fn: Callable[..., Any], *args: Any, initializer: Callable[[], None] | None = None) -> None:
         ctx = multiprocessing.get_context("spawn")
         self._receive, send = ctx.Pipe(duplex=False)
-        self._process = ctx.Process(target=_call_and_send, args=(send, os.getpid(), initializer, fn, args),
-                                    daemon=True)
+        # not a daemon: the call may start processes of its own (a trainer's data loader)
+        self._process = ctx.Process(target=_call_and_send, args=(send, os.getpid(), initializer, fn, args))
         self._process.start()
         send.close()  # the child holds the only sending end: its death ends the pipe
 
@@ -115,6 +116,7 @@ class ChildCall:
             raise RuntimeError(f"a child process died before its call returned (exit code "
                                f"{self._process.exitcode})") from None
         finally:
+            self._process.join(EXIT_GRACE_SECONDS)  # let it exit on its own (its loaders' clean-up)
             self.stop()
         if not ok:
             value.add_note("in the child process:\n" + child_traceback)

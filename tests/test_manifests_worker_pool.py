@@ -115,11 +115,17 @@ def _connect_then_sleep(address: str) -> None:
     time.sleep(60)
 
 
-def test_a_child_call_runs_beside_the_caller_and_returns_its_value():
+def test_a_child_call_runs_beside_the_caller_and_returns_its_value_and_may_start_processes():
     from manifests.worker_pool import ChildCall
     with ChildCall(_pid_and_value, 5) as call:
         pid, value = call.result()
     assert (value, pid != os.getpid()) == (25, True)
+    assert ChildCall(run_unordered_squares, 3).result() == [0, 1, 4], "a data loader's workers can start"
+
+
+def run_unordered_squares(n: int) -> list[int]:
+    return sorted(value for _, (_, value) in run_unordered(_pid_and_value, [(k,) for k in range(n)], workers=1,
+                                                           calls_per_worker=5))
 
 
 def test_a_child_calls_exception_is_raised_whole_with_the_childs_traceback():

@@ -32,8 +32,19 @@ generator's shards and the grasp replays of the masks sources run two at a time 
 Modules: ``plan`` (the sizes), ``job`` (the folder's job record, stage minutes, the time
 estimate), ``stages`` (data, training, evaluation), ``replays`` (grasp replays), ``chain`` (the
 raw-frame stage), ``report``, ``report_chain`` and ``report_html`` (the summary), ``run`` (every
-stage in order).
+stage in order). ``run_demo`` is imported when first asked for, so that the command line can read
+``plan`` without torch.
 """
-from amodal.demo.run import run_demo
+from __future__ import annotations
+
+from typing import Any
 
 __all__ = ["run_demo"]
+
+
+def __getattr__(name: str) -> Any:
+    """``run_demo`` from ``amodal.demo.run``, imported on first use."""
+    if name == "run_demo":
+        from amodal.demo.run import run_demo
+        return run_demo
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
