@@ -15,7 +15,7 @@ def register(sub: argparse._SubParsersAction) -> None:
                     "baselines (the visible mask, its convex hull, the hull cut by depth) on held-out scenes, "
                     "replay grasps with the baselines', LAC-Net's and the ground truth's amodal grasp points, "
                     "and write DIR/report.md "
-                    "with tables and figures. About 20 minutes on 2 AVX2-only CPU cores, less with AMX "
+                    "with tables and figures. About 25 minutes on 2 AVX2-only CPU cores, less with AMX "
                     "(--quick: about 1); after the first minute of training the log estimates the time "
                     "left. DIR holds one demo job "
                     "(DIR/demo.json: seed, plan, presets, version): run the same command again to continue "
@@ -34,7 +34,7 @@ def register(sub: argparse._SubParsersAction) -> None:
                         help=f"train the visible-instance segmenter N steps instead of the demo's "
                              f"{segmenter_steps(FULL_CHAIN)} (--quick: 2); recorded in the job. It trains beside "
                              "LAC-Net and ends about when LAC-Net does: fewer steps save no time, each step past "
-                             "them adds about 0.34 s on 2 AVX2-only cores. It is far from converged: trained "
+                             "them adds about 0.4 s on 2 AVX2-only cores. It is far from converged: trained "
                              "4120 steps it found 11 and 10 of the 26 objects of real frames where 2060 found 8 "
                              "and 7 (docs/REAL_FRAMES.md)")
     parser.set_defaults(func=run)
