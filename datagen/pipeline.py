@@ -55,6 +55,7 @@ from datagen.compose import compose
 from datagen.config import GenerateConfig
 from datagen.d435 import d435
 from datagen.foam import place_foam
+from datagen.foam_store import FoamStore
 from datagen.masks import amodal_masks
 from datagen.noise import realsense
 from datagen.object_colours import name_own_colours
@@ -197,9 +198,11 @@ def _meta(config: GenerateConfig, task: dict, scene: Scene, view: int, instances
 
 
 def rebuild_world(meta: dict, client: int, library: Library, *, foam: bool = True,
-                  foam_bodies: bool = False, foam_visuals: bool = True) -> tuple[Scene, World]:
+                  foam_bodies: bool = False, foam_visuals: bool = True,
+                  foam_store: FoamStore | None = None) -> tuple[Scene, World]:
     """The scene of a generated sample's ``meta`` rebuilt in ``client``, foam regenerated exactly
-    (``scene.foam.spheres``); ``foam_visuals=False`` places it but adds none of it to the world.
+    (``scene.foam.spheres``), or taken from ``foam_store`` where it holds this scene's (and kept
+    there when regenerated); ``foam_visuals=False`` places it but adds none of it to the world.
 
     Raises InputError when the regenerated foam does not match the recorded checksum (a
     different PyBullet version or object library).
@@ -207,11 +210,14 @@ def rebuild_world(meta: dict, client: int, library: Library, *, foam: bool = Tru
     scene = Scene.from_dict(meta["scene"])
     world = build_world(scene, client, library, foam=False)
     if foam and scene.foam is not None:
-        place_foam(scene.foam, world)
-        settle_foam(scene, library)
-        recorded = meta["scene"]["foam"]["sphere_sha256"]
-        if scene.foam.sphere_digest() != recorded:
-            raise InputError(f"scene {meta.get('scene_index')}: regenerated foam differs from the recorded one")
+        if foam_store is None or not foam_store.fill(meta["scene"], scene.foam):
+            place_foam(scene.foam, world)
+            settle_foam(scene, library)
+            recorded = meta["scene"]["foam"]["sphere_sha256"]
+            if scene.foam.sphere_digest() != recorded:
+                raise InputError(f"scene {meta.get('scene_index')}: regenerated foam differs from the recorded one")
+            if foam_store is not None:
+                foam_store.keep(meta["scene"], scene.foam)
         if foam_visuals:
             add_foam(world, scene.foam, bodies=foam_bodies)
     return scene, world

@@ -90,7 +90,8 @@ def run_unordered(fn: Callable[..., Any], calls: list[tuple], *, workers: int, c
 def call_in_child(fn: Callable[..., Any], *args: Any, initializer: Callable[[], None] | None = None) -> Any:
     """``fn(*args)`` run in a fresh spawned process (``initializer`` first), its exception raised
     here: what the call allocates is given back when it returns, whatever it leaves behind."""
-    return dict(run_unordered(fn, [args], workers=1, calls_per_worker=1, initializer=initializer))[0]
+    with ChildCall(fn, *args, initializer=initializer) as call:
+        return call.result()
 
 
 class ChildCall:

@@ -73,3 +73,16 @@ def test_replay_rejects_an_unknown_foam_physics(lib, tmp_path):
     manifest = write_manifest(tmp_path / "m", [box_sample(root)], root / "objects")
     with pytest.raises(ConfigError, match="foam_physics"):
         replay(manifest, lambda sample, visible: visible, ReplayConfig(foam_physics="full"))
+
+
+def test_a_trial_on_foam_taken_from_a_store_is_the_trial_on_regenerated_foam(lib, tmp_path):
+    from datagen.foam_store import FoamStore
+    root, meshes = lib
+    sample = buried_box_sample(root, depth=0.03)
+    mask = sample.amodal_masks[0]
+    store = FoamStore(tmp_path / "foam")
+    plain = replay_trial(sample, 0, mask, ReplayConfig(), meshes)
+    kept, taken = (replay_trial(sample, 0, mask, ReplayConfig(), meshes, foam_store=store) for _ in range(2))
+    assert store.path(sample.meta["scene"]).is_file(), "the first trial keeps the regenerated foam"
+    same = [{k: v for k, v in record.items() if k != "seconds"} for record in (plain, kept, taken)]
+    assert same[0]["foam"]["bodies"] > 50 and same[0] == same[1] == same[2]

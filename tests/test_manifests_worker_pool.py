@@ -147,3 +147,12 @@ def test_a_child_that_dies_without_an_answer_is_an_error_and_stop_ends_a_running
     started = time.monotonic()
     call.stop()
     assert time.monotonic() - started < 30 and not call._process.is_alive()
+
+
+def test_call_in_child_runs_in_another_process_and_raises_its_exception_here():
+    from manifests.errors import ConfigError
+    from manifests.worker_pool import call_in_child
+    pid, value = call_in_child(_pid_and_value, 6, initializer=os.getpid)
+    assert (value, pid != os.getpid()) == (36, True)
+    with pytest.raises(ConfigError, match=r"^batch_size=4: need 1..3"):
+        call_in_child(_bad_config, 4)

@@ -1,8 +1,9 @@
 """Grasp replays of a demo stage: one job per masks source, run in processes of their own, each
-report reused while it records the same predictor and inputs (``amodal.evaluation.reuse``)."""
+report reused while it records the same predictor and inputs (``amodal.evaluation.reuse``), the
+jobs sharing one folder of regenerated foam (:mod:`datagen.foam_store`)."""
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import TYPE_CHECKING
 
@@ -41,24 +42,26 @@ class GraspJob:
         return made_from(manifest, None if self.visible == VISIBLE_GT else self.visible)
 
 
-def run_grasp_job(manifest: str, job: GraspJob) -> dict:
-    """The grasp replay report of ``job`` on ``manifest``'s scenes."""
-    from amodal.grasp import replay
+def run_grasp_job(manifest: str, job: GraspJob, foam_store: str) -> dict:
+    """The grasp replay report of ``job`` on ``manifest``'s scenes, their foam kept in the
+    folder ``foam_store``."""
+    from amodal.grasp import ReplayConfig, replay
     from amodal.visible_sources import opened_visible
+    config = replace(job.config or ReplayConfig(), foam_store=foam_store)
     with opened_visible(job.visible) as visible:
-        return replay(manifest, job.predictor(), job.config, name=job.masks, visible=visible,
+        return replay(manifest, job.predictor(), config, name=job.masks, visible=visible,
                       visible_name=job.visible_name)
 
 
 def replay_jobs(out: Path, manifest: Path, jobs: dict[str, GraspJob]) -> dict[str, dict]:
     """``{name: replay report}`` of each job on ``manifest``, the missing ones run
     :func:`stage_workers` at a time in processes of their own, each written to ``out/<name>.json``
-    as it finishes."""
+    as it finishes, the scenes' foam kept in ``out/foam``."""
     from manifests.worker_pool import run_unordered
     paths = {name: out / f"{name}.json" for name in jobs}
     reports = {name: current(paths[name], job.predictor(), job.inputs(manifest)) for name, job in jobs.items()}
     missing = [name for name, report in reports.items() if report is None]
-    calls = [(str(manifest), jobs[name]) for name in missing]
+    calls = [(str(manifest), jobs[name], str(out / "foam")) for name in missing]
     for i, report in run_unordered(run_grasp_job, calls, workers=stage_workers(), calls_per_worker=1,
                                    initializer=same_set_up()):
         atomic.write_json(paths[missing[i]], report)

@@ -4,7 +4,10 @@ it, one top grasp per instance at the grasp point of the chosen masks, scored as
 A trial is (image, instance). Its scene comes from the image's provenance (``sample.meta``,
 written by ``amodal generate``: objects, poses, foam seed, camera) through
 :func:`datagen.pipeline.rebuild_world` in a fresh PyBullet client, so every trial is
-deterministic (nothing in it is random) and independent of the others. With ``foam_physics``
+deterministic (nothing in it is random) and independent of the others; the scene's regenerated
+foam is kept in a :class:`~datagen.foam_store.FoamStore` (``ReplayConfig.foam_store``), so the
+next trial on the scene takes it from there instead of placing and settling it again (the same
+spheres: a trial's record is the same either way). With ``foam_physics``
 ``local`` (the default) the foam near the grasp takes part in the physics
 (:mod:`amodal.grasp.foam_contact`: its top-layer spheres as rigid bodies, the bulk below as a granular
 drag on the hand and a load on the buried object, under its own contact settings; each trial's
@@ -48,8 +51,10 @@ Poor need the target held). Any trial in which another object ends up held recor
 """
 from __future__ import annotations
 
+import tempfile
 import time
-from contextlib import nullcontext
+from collections.abc import Iterator
+from contextlib import contextmanager, nullcontext
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
 
@@ -71,6 +76,7 @@ from amodal.grasp.targets import SELECTED, Target, detection_names, select_detec
 from amodal.grasp.trial_selection import SCENES, Trial, has_provenance, select_target_trials, select_trials
 from amodal.grasp.video import Recorder
 from datagen.assets import Library
+from datagen.foam_store import FoamStore
 from datagen.pipeline import rebuild_world
 from datagen.scene import pose_matrix
 from manifests.errors import ConfigError, InputError
@@ -91,6 +97,7 @@ class ReplayConfig:
     method: str = "centroid"
     target: str | None = None  # a target text ("blue bowl") or "each"; None: every instance, no target
     cache_dir: str | None = None
+    foam_store: str | None = None  # a folder of regenerated foam shared by replays (None: this replay's own)
     objects_dir: str | None = None  # the --objects folder of user meshes (default: the generator's)
     foam_visuals: bool = False  # draw the foam too (for videos)
     foam_physics: str = "local"  # "local": the foam near the grasp takes part in the physics; "off": none
@@ -107,11 +114,13 @@ def trial_record(sample: manifests.Sample, k: int, reason: str = "") -> dict:
 
 
 def replay_trial(sample: manifests.Sample, k: int, mask: np.ndarray, config: ReplayConfig, library: Library,
-                 recorder: Recorder | None = None, caption: str = "", targeted: bool = False) -> dict:
+                 recorder: Recorder | None = None, caption: str = "", targeted: bool = False,
+                 foam_store: FoamStore | None = None) -> dict:
     """One trial: the record of instance ``k`` of ``sample`` grasped at the point of ``mask``,
-    its meshes from ``library``; ``recorder`` is attached to the trial's client and called after
-    every simulation step (its frames captioned with the image, the instance and ``caption``);
-    ``targeted``: the instance is a text target, another object held is ``Wrong object``."""
+    its meshes from ``library``, its foam from ``foam_store`` when that holds it; ``recorder`` is
+    attached to the trial's client and called after every simulation step (its frames captioned
+    with the image, the instance and ``caption``); ``targeted``: the instance is a text target,
+    another object held is ``Wrong object``."""
     started = time.perf_counter()
     meta = sample.meta
     index = int(meta["instance_objects"][k])
@@ -130,7 +139,7 @@ def replay_trial(sample: manifests.Sample, k: int, mask: np.ndarray, config: Rep
     client = pb.connect(pb.DIRECT)
     try:
         scene, world = rebuild_world(meta, client, library, foam=config.foam_visuals or local,
-                                     foam_visuals=config.foam_visuals)
+                                     foam_visuals=config.foam_visuals, foam_store=foam_store)
         arm = KinovaArm(client, library.cache_dir, config.arm)
         foam = None
         if local and scene.foam is not None and len(scene.foam.spheres):
@@ -164,14 +173,15 @@ def replay_trial(sample: manifests.Sample, k: int, mask: np.ndarray, config: Rep
 
 def run_one(sample: manifests.Sample, k: int, target: Target | None, seen: Completed, names: list | None,
             config: ReplayConfig, library: Library, recorder: Recorder | None, caption: str,
-            detailed: bool) -> dict:
+            detailed: bool, foam_store: FoamStore) -> dict:
     """The record of trial ``(k, target)`` on ``sample`` as the visible source ``seen`` it (its
     detections' ``names`` for a target); ``detailed``: record which detection was used."""
     if target is None:
         row = int(seen.rows[k])
         if row < 0:
             return trial_record(sample, k, NOT_DETECTED) | {"detection": None, "seconds": 0.0}
-        record = replay_trial(sample, k, seen.amodal[row], config, library, recorder, caption)
+        record = replay_trial(sample, k, seen.amodal[row], config, library, recorder, caption,
+                              foam_store=foam_store)
         return record | {"detection": row} if detailed else record
     chosen = select_detection(target, seen.detections, names)
     about = {"target": str(target), "detection": chosen.index, "matches": list(chosen.matches),
@@ -180,7 +190,8 @@ def run_one(sample: manifests.Sample, k: int, target: Target | None, seen: Compl
         about["detection_instance_id"] = int(sample.instance_ids[seen.matched[chosen.index]])
     if chosen.status != SELECTED:
         return trial_record(sample, k, chosen.status) | about | {"seconds": 0.0}
-    record = replay_trial(sample, k, seen.amodal[chosen.index], config, library, recorder, caption, targeted=True)
+    record = replay_trial(sample, k, seen.amodal[chosen.index], config, library, recorder, caption, targeted=True,
+                          foam_store=foam_store)
     return record | about
 
 
@@ -198,7 +209,7 @@ def replay(dataset: manifests.Dataset | str | Path, predictor: Predictor, config
         raise ConfigError("foam_physics", config.foam_physics, f"expected one of {', '.join(FOAM_PHYSICS)}")
     name = name or predictor_name(predictor)
     detailed = visible is not ground_truth or config.target is not None
-    with manifests.opened(dataset, split) as ds:
+    with manifests.opened(dataset, split) as ds, _foam_store(config.foam_store) as foam_store:
         chosen: list[Trial] = (
             [(i, k, None) for i, k in select_trials(ds, config.scene, config.trials, config.min_occluded)]
             if config.target is None else
@@ -215,7 +226,8 @@ def replay(dataset: manifests.Dataset | str | Path, predictor: Predictor, config
                 sample, current = ds[i], i
                 seen = completed(sample, visible, predictor)
                 names = None if config.target is None else detection_names(seen.detections, sample)
-            records.append(run_one(sample, k, target, seen, names, config, library, recorder, name, detailed))
+            records.append(run_one(sample, k, target, seen, names, config, library, recorder, name, detailed,
+                                   foam_store))
     outcomes = OUTCOMES if config.target is None else TARGET_OUTCOMES
     table = count_by_class(records, "outcome", outcomes)
     seconds = [r["seconds"] for r in records]
@@ -229,6 +241,17 @@ def replay(dataset: manifests.Dataset | str | Path, predictor: Predictor, config
                 "grasp": asdict(config.grasp), "arm": asdict(config.arm),
                 "seconds_per_trial": float(np.mean(seconds)) if seconds else None, "code": code_record()}
     return {"settings": settings, "table": table, "trials": records}
+
+
+@contextmanager
+def _foam_store(folder: str | None) -> Iterator[FoamStore]:
+    """The foam store in ``folder``, or one of a temporary folder for one replay (its trials on
+    the same scene regenerate the foam once)."""
+    if folder is not None:
+        yield FoamStore(folder)
+        return
+    with tempfile.TemporaryDirectory(prefix="amodal-foam-") as scratch:
+        yield FoamStore(scratch)
 
 
 def render_markdown(report: dict) -> str:
