@@ -14,6 +14,7 @@ from __future__ import annotations
 import functools
 import multiprocessing
 import os
+import pickle
 import threading
 import time
 from collections import deque
@@ -104,7 +105,9 @@ class ChildCall:
         ctx = multiprocessing.get_context("spawn")
         self._receive, send = ctx.Pipe(duplex=False)
         # not a daemon: the call may start processes of its own (a trainer's data loader)
-        self._process = ctx.Process(target=_call_and_send, args=(send, os.getpid(), initializer, fn, args))
+        # the call is unpickled in the child after ``initializer`` (which may set up imports it needs)
+        call = pickle.dumps((fn, args))
+        self._process = ctx.Process(target=_call_and_send, args=(send, os.getpid(), initializer, call))
         self._process.start()
         send.close()  # the child holds the only sending end: its death ends the pipe
 
@@ -138,13 +141,14 @@ class ChildCall:
         self.stop()
 
 
-def _call_and_send(send: Any, parent: int, initializer: Callable[[], None] | None,
-                   fn: Callable[..., Any], args: tuple) -> None:
-    """A :class:`ChildCall`'s process: set up as a worker, call, send ``(ok, value or exception,
-    traceback text)`` (the parent adds the text to the exception as a note: pickling drops notes)."""
+def _call_and_send(send: Any, parent: int, initializer: Callable[[], None] | None, call: bytes) -> None:
+    """A :class:`ChildCall`'s process: set up as a worker, unpickle the call ``(fn, args)`` and
+    make it, send ``(ok, value or exception, traceback text)`` (the parent adds the text to the
+    exception as a note: pickling drops notes)."""
     import traceback
     _start_worker(parent, initializer)
     try:
+        fn, args = pickle.loads(call)
         message = (True, fn(*args), "")
     except BaseException as error:  # any failure goes back to the parent, which raises it
         message = (False, error, traceback.format_exc())

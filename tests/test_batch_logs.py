@@ -58,6 +58,15 @@ def test_grasp_replay_prints_no_pybullet_line(tmp_path):
     assert re.search(r"^grasp trials: 1/1 \(100%\)", log.read_text(), re.MULTILINE)
 
 
+def test_a_stage_process_imports_its_call_after_the_quiet_set_up():
+    code = ("from amodal.runtime import in_stage_process, set_up_process; set_up_process(20)\n"
+            "from datagen.pipeline import _describe  # imports pybullet, quietly here\n"
+            "if __name__ == '__main__': print(in_stage_process(_describe, {'scene': 7}))")
+    done = subprocess.run([sys.executable, "-c", code], cwd=ROOT, capture_output=True, text=True)
+    assert done.returncode == 0 and done.stdout == "scene 7\n", done.stderr
+    assert BANNER not in done.stderr, "the child unpickled the call before its set-up"
+
+
 def _read(fd: int) -> bytes:
     """The next bytes a terminal's other end shows, b"" once its writer has gone (EIO on Linux)."""
     try:

@@ -98,3 +98,19 @@ def test_unknown_masks_and_bad_trials(plain, capsys):
             "existing" in one_error_line(capsys))
     assert main(["grasp", "replay", str(plain), "--masks", "visible", "--trials", "0"]) == 2
     assert "--trials 0: need >= 1" in one_error_line(capsys)
+
+
+def test_replay_keeps_the_foam_in_a_store_that_a_later_replay_takes_it_from(tmp_path, capsys, monkeypatch):
+    from foam_fixtures import buried_box_sample
+    monkeypatch.setenv("AMODAL_CACHE", str(tmp_path / "cache"))
+    manifest = write_manifest(tmp_path / "buried", [buried_box_sample(tmp_path, depth=0.03)],
+                              objects_dir=tmp_path / "objects")
+    store, reports = tmp_path / "foam", []
+    for run in ("first", "later"):
+        out = tmp_path / f"{run}.json"
+        assert main(["grasp", "replay", str(manifest), "--masks", "gt-amodal", "--foam-store", str(store),
+                     "--out", str(out)]) == 0
+        reports.append([{k: v for k, v in t.items() if k != "seconds"} for t in json.loads(out.read_text())["trials"]])
+    capsys.readouterr()
+    assert len(list(store.glob("*.npz"))) == 1, "one scene, one entry"
+    assert reports[0] == reports[1] and reports[0][0]["foam"]["bodies"] > 50

@@ -86,6 +86,11 @@ def register(sub: argparse._SubParsersAction) -> None:
                           "comes near (the hand pushes them aside and into the heap), and the heap below resists "
                           "the hand and weighs on the buried object; off: the hand and the object pass through "
                           "the foam; recorded in the report")
+    rep.add_argument("--foam-store", metavar="DIR", default=None,
+                     help="keep each scene's regenerated foam in this folder and take it from there when the "
+                          "scene is rebuilt again, by this replay or a later one (the same spheres, so the same "
+                          "figures; about a third of a trial's time saved; default: a temporary folder for this "
+                          "replay alone)")
     rep.add_argument("--out", metavar="report.json", default=None, help="write the report as JSON")
     rep.add_argument("--gui-video", metavar="FILE", default=None,
                      help="also record every trial from an oblique view into this video (.mp4, or .avi "
@@ -132,7 +137,7 @@ def run_replay(args: argparse.Namespace) -> int:
     scene = args.scene or ("single" if args.target is None else "multi")
     config = ReplayConfig(trials=args.trials, scene=scene, min_occluded=args.min_occluded, method=args.point,
                           target=args.target, objects_dir=args.objects, foam_visuals=args.gui_video is not None,
-                          foam_physics=args.foam_physics)
+                          foam_physics=args.foam_physics, foam_store=args.foam_store)
     predictor = _masks(args)
     recorder = Recorder(args.gui_video, config.grasp.time_step) if args.gui_video else None
     with opened_visible(args.visible, device=args.device) as source:
