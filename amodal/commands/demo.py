@@ -15,7 +15,7 @@ def register(sub: argparse._SubParsersAction) -> None:
                     "baselines (the visible mask, its convex hull, the hull cut by depth) on held-out scenes, "
                     "replay grasps with the baselines', LAC-Net's and the ground truth's amodal grasp points, "
                     "and write DIR/report.md "
-                    "with tables and figures. About 25 minutes on 2 AVX2-only CPU cores, less with AMX "
+                    "with tables and figures. About 23 minutes on 2 AVX2-only CPU cores, less with AMX "
                     "(--quick: about 1); after the first minute of training the log estimates the time "
                     "left. DIR holds one demo job "
                     "(DIR/demo.json: seed, plan, presets, version): run the same command again to continue "

@@ -73,7 +73,7 @@ class TimeEstimate:
         return self.later_minutes * self.reference_rate / crops_per_s
 
 
-FULL_ESTIMATE = TimeEstimate(later_minutes=8.2, reference_rate=11.9,  # an AVX2-only 2-core host, float32, one thread
+FULL_ESTIMATE = TimeEstimate(later_minutes=5.3, reference_rate=11.9,  # an AVX2-only 2-core host, float32, one thread
                              segmenter_minutes=15.0)
 QUICK_ESTIMATE = TimeEstimate(later_minutes=0.5, reference_rate=20.0, segmenter_minutes=0.1)
 
