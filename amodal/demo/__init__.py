@@ -11,6 +11,8 @@ Output tree under ``out``::
     run/              the LAC-Net training run (checkpoint.pt, metrics.jsonl)
     eval/<method>.json, grasp/<masks>.json    the reports of each stage
     segment/, eval/detected-*, grasp/target-*  the raw-frame chain (amodal.demo.chain)
+    grasp/foam/                               each replayed scene's regenerated foam, shared by the
+                                              replays (datagen.foam_store)
     eval/lacnet-predictions/                  LAC-Net's held-out amodal masks (a dataset)
     real/, eval/real-frames.json              with --real PANEL: the panel's frames and occluded
                                               versions, the models' scores on them (amodal.demo.real_frames)
