@@ -27,6 +27,12 @@ from datagen.scene import Foam
 from manifests import atomic
 
 
+def entry_name(scene: dict) -> str:
+    """The file name of the entry of the recorded scene description ``scene``: one per scene,
+    whichever of its views it is read from."""
+    return hashlib.sha256(json.dumps(scene, sort_keys=True).encode()).hexdigest() + ".npz"
+
+
 class FoamStore:
     """The regenerated foam of rebuilt scenes in ``folder`` (created when first written)."""
 
@@ -35,8 +41,7 @@ class FoamStore:
 
     def path(self, scene: dict) -> Path:
         """The entry of the recorded scene description ``scene`` (``meta["scene"]``)."""
-        digest = hashlib.sha256(json.dumps(scene, sort_keys=True).encode()).hexdigest()
-        return self.folder / f"{digest}.npz"
+        return self.folder / entry_name(scene)
 
     def fill(self, scene: dict, foam: Foam) -> bool:
         """Set ``foam.spheres`` and ``foam.filler`` from the entry of ``scene`` if it holds the

@@ -76,7 +76,7 @@ from amodal.grasp.targets import SELECTED, Target, detection_names, select_detec
 from amodal.grasp.trial_selection import SCENES, Trial, has_provenance, select_target_trials, select_trials
 from amodal.grasp.video import Recorder
 from datagen.assets import Library
-from datagen.foam_store import FoamStore
+from datagen.foam_store import FoamStore, entry_name
 from datagen.pipeline import rebuild_world
 from datagen.scene import pose_matrix
 from manifests.errors import ConfigError, InputError
@@ -210,16 +210,8 @@ def replay(dataset: manifests.Dataset | str | Path, predictor: Predictor, config
     name = name or predictor_name(predictor)
     detailed = visible is not ground_truth or config.target is not None
     with manifests.opened(dataset, split) as ds, _foam_store(config.foam_store) as foam_store:
-        chosen: list[Trial] = (
-            [(i, k, None) for i, k in select_trials(ds, config.scene, config.trials, config.min_occluded)]
-            if config.target is None else
-            select_target_trials(ds, config.target, config.scene, config.trials, config.min_occluded))
-        if not chosen:
-            named = "" if config.target is None else f" named by target {config.target!r}"
-            raise InputError(f"{ds.path}: no trials: no instance{named} at least {config.min_occluded:g} occluded "
-                             f"in an image of a {config.scene}-object scene")
-        generated_with = ds.manifest["producer"].get("config", {}).get("objects_dir")
-        library = Library(config.cache_dir, config.objects_dir or generated_with)
+        chosen = chosen_trials(ds, config)
+        library = replay_library(ds, config)
         records, current = [], None
         for i, k, target in progress(chosen, total=len(chosen), desc="grasp trials", unit="trial"):
             if i != current:
@@ -241,6 +233,54 @@ def replay(dataset: manifests.Dataset | str | Path, predictor: Predictor, config
                 "grasp": asdict(config.grasp), "arm": asdict(config.arm),
                 "seconds_per_trial": float(np.mean(seconds)) if seconds else None, "code": code_record()}
     return {"settings": settings, "table": table, "trials": records}
+
+
+def chosen_trials(ds: manifests.Dataset, config: ReplayConfig) -> list[Trial]:
+    """The trials a replay of ``config`` runs on ``ds`` (:mod:`amodal.grasp.trial_selection`);
+    InputError when there is none."""
+    chosen: list[Trial] = (
+        [(i, k, None) for i, k in select_trials(ds, config.scene, config.trials, config.min_occluded)]
+        if config.target is None else
+        select_target_trials(ds, config.target, config.scene, config.trials, config.min_occluded))
+    if not chosen:
+        named = "" if config.target is None else f" named by target {config.target!r}"
+        raise InputError(f"{ds.path}: no trials: no instance{named} at least {config.min_occluded:g} occluded "
+                         f"in an image of a {config.scene}-object scene")
+    return chosen
+
+
+def replay_library(ds: manifests.Dataset, config: ReplayConfig) -> Library:
+    """The object library a replay rebuilds ``ds``'s scenes with: ``config.objects_dir``, else the
+    user mesh folder the dataset was generated with."""
+    generated_with = ds.manifest["producer"].get("config", {}).get("objects_dir")
+    return Library(config.cache_dir, config.objects_dir or generated_with)
+
+
+def replayed_images(dataset: str | Path, config: ReplayConfig) -> list[int]:
+    """The images of ``dataset`` whose scenes' foam a replay of ``config`` regenerates, one per
+    scene (the first of its views), in trial order; none when its trials leave the foam out."""
+    if not (config.foam_visuals or config.foam_physics == "local"):
+        return []
+    images: dict[str, int] = {}
+    with manifests.opened(dataset) as ds:
+        for i in dict.fromkeys(i for i, _, _ in chosen_trials(ds, config)):
+            images.setdefault(entry_name(ds[i].meta["scene"]), i)
+    return list(images.values())
+
+
+def fill_foam_store(dataset: str | Path, config: ReplayConfig, images: list[int]) -> None:
+    """Regenerate into the store ``config.foam_store`` the foam of the scenes of ``images`` that it
+    does not hold yet, so that replays started together find it there instead of each placing and
+    settling the same spheres."""
+    store = FoamStore(config.foam_store)
+    with manifests.opened(dataset) as ds:
+        library = replay_library(ds, config)
+        for i in progress(images, total=len(images), desc="foam", unit="scene"):
+            client = pb.connect(pb.DIRECT)
+            try:
+                rebuild_world(ds[i].meta, client, library, foam_visuals=False, foam_store=store)
+            finally:
+                pb.disconnect(client)
 
 
 @contextmanager
