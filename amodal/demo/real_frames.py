@@ -21,7 +21,8 @@ Report (a JSON-ready dict, scores in percent, ``null`` where there was nothing t
 - ``segmenter``: ``frames``, one row per frame (``key``, ``labels``, ``detections``, ``hits``,
   ``recall``, ``precision``: Hungarian on visible IoU, a hit at IoU >= 0.5, and ``f75``, the
   project's F@.75 of ``amodal.evaluation.metrics.match_prf``), and ``panel``: the counts summed,
-  recall and precision of the sums, F@.75 the mean over frames (as ``amodal segment eval``);
+  recall and precision of the sums, F@.75 the mean over frames (as the segmenter's validation,
+  ``amodal.segment.evaluate.visible_scores``);
 - ``amodal``: ``{method: {instances, occluded_instances, miou_full, miou_occ}}`` for each honest
   baseline (``amodal.evaluation.baselines.honest_baselines``) and ``lacnet``, in that order, the
   per-instance protocol of ``amodal.evaluation.evaluate`` fed the ground-truth visible masks of the
