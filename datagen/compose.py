@@ -22,7 +22,7 @@ from datagen.assets import ALL, FIT_EXTENT, MIXED, SEEN, UNSEEN, Library
 from datagen.cameras import ViewRange, sample_camera
 from datagen.colour_names import colour_name
 from datagen.colour_temperature import draw_kelvin, kelvin_to_rgb
-from datagen.object_textures import random_object_texture
+from datagen.object_textures import own_colours, random_object_texture
 from datagen.room import Clearance, draw_room
 from datagen.scene import FOAM_PLACEMENT, REFERENCE_IRRADIANCE, Foam, Light, Scene, SceneObject, Setup
 from datagen.textures import random_texture
@@ -68,6 +68,7 @@ class SceneRanges:
     instances: str = ALL  # object-instance pool (datagen.assets.POOLS)
     room: bool = True  # a finite table in a room (datagen.room); False: the 3 x 3 m plane alone
     object_textures: float = 0.6  # share of parametric objects (recoloured, with UVs) given a print texture
+    packaging: float = 0.5  # share of those prints that are packaging in its own colours (datagen.object_textures)
     materials: bool = True  # per-object roughness / specular / metallic variation
     elevation: tuple[float, float] = (25.0, 90.0)  # view elevation above the table, degrees
     distance: tuple[float, float] = (0.45, 1.3)  # camera distance from the look-at point, metres
@@ -121,6 +122,8 @@ def _objects(rng: np.random.Generator, ranges: SceneRanges, library: Library, se
         if color is not None and neutral is not None:
             color = neutral
         texture, material = _looks(looks, ranges, asset.source == "parametric")
+        if texture is not None and own_colours(texture):
+            color = None  # a print in its own colours: named from its albedo (datagen.object_colours)
         out.append(SceneObject(mesh_id=asset.mesh_id, category=category, scale=[float(s) for s in scale],
                                color=color, color_name=None if color is None else colour_name(color),
                                instance_pool=None if pool == ALL else library.pool_of(category, asset.mesh_id),
@@ -146,7 +149,7 @@ def _looks(rng: np.random.Generator, ranges: SceneRanges, textured: bool) -> tup
     ``ranges.object_textures`` of the ``textured`` ones: parametric meshes, recoloured and with UVs)
     and, with ``ranges.materials``, its material (``METALLIC_SHARE`` of objects metallic). Draws the
     same numbers whatever it picks, so one object's looks never shift another's."""
-    dressed, texture = rng.random() < ranges.object_textures, random_object_texture(rng)
+    dressed, texture = rng.random() < ranges.object_textures, random_object_texture(rng, ranges.packaging)
     metal = rng.random() < METALLIC_SHARE
     roughness, metallic, specular = rng.uniform(0.15, 0.85), rng.uniform(0.7, 1.0), rng.uniform(0.2, 0.8)
     material = {"roughness": float(roughness * (0.5 if metal else 1.0)), "specular": float(specular),

@@ -51,6 +51,7 @@ class GenerateConfig:
     denoise: bool = False
     room: bool = True
     object_textures: float = 0.6
+    packaging: float = 0.5
     materials: bool = True
     elevation: tuple[float, float] = (25.0, 90.0)
     distance: tuple[float, float] = (0.45, 1.3)
@@ -76,6 +77,7 @@ class GenerateConfig:
                   (self.min_visible_px >= 1, "min_visible_px", "need >= 1"),
                   (0 <= self.val_fraction <= 1, "val_fraction", "need 0..1"),
                   (0 <= self.object_textures <= 1, "object_textures", "need a share 0..1"),
+                  (0 <= self.packaging <= 1, "packaging", "need a share 0..1"),
                   (0 <= self.neutral_objects <= 1, "neutral_objects", "need a share 0..1"),
                   (self.shard_scenes >= 1, "shard_scenes", "need >= 1"),
                   (self.renderer in RENDERERS, "renderer", f"use one of {', '.join(RENDERERS)}"),
@@ -105,6 +107,7 @@ class GenerateConfig:
                            foam_cover=None if self.foam_cover is None else tuple(self.foam_cover),
                            width=self.width, height=self.height, views=self.views,
                            foam_placement=SETTLED if self.foam_settle else 1, instances=self.instances,
-                           room=self.room, object_textures=self.object_textures, materials=self.materials,
+                           room=self.room, object_textures=self.object_textures, packaging=self.packaging,
+                           materials=self.materials,
                            elevation=tuple(self.elevation), distance=tuple(self.distance), camera=self.camera,
                            objects_scale=self.objects_scale, neutral_objects=self.neutral_objects)

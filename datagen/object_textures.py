@@ -11,15 +11,23 @@ the version whenever the images of existing names change.
 - ``noise``: a mottled, marbled print of two or three colours;
 - ``dots``: polka dots on a plain ground, some ringed;
 - ``label``: a printed label: a coloured band with a brand name, smaller lettering, a logo-like
-  badge (a disc, star or diamond with a letter) and sometimes a barcode.
+  badge (a disc, star or diamond with a letter) and sometimes a barcode;
+- ``carton``: packaging in its own colours: a full-bleed ground ink, one to three large fields
+  of other inks (bands, a slanted field, a panel, a disc) that cross the faces, a bold name, a
+  badge and lettering.
 
 Colour: the renderers multiply an object's texture by its colour (``SceneObject.color``; PyBullet's
 ``rgbaColor``, Blender's multiply node), so the image's white becomes the object's colour, its
-greys darker shades of it, and its coloured inks that colour times the object's. Every image is
-mostly a near-white ground (at least ``GROUND_SHARE`` of its pixels, and its brightest colour),
-so an object looks mostly its colour and keeps the colour name of its colour (the median of its
-brightest pixels, :func:`datagen.colour_names.pixels_colour_name`). One image spans one UV tile,
-``datagen.meshes.UV_TILE`` metres of surface, drawn upright (v up = the image's top row).
+greys darker shades of it, and its coloured inks that colour times the object's. Every image of
+the ``PRINT_FAMILIES`` is mostly a near-white ground (at least ``GROUND_SHARE`` of its pixels,
+and its brightest colour), so an object looks mostly its colour and keeps the colour name of its
+colour (the median of its brightest pixels, :func:`datagen.colour_names.pixels_colour_name`). A
+``carton`` print (:func:`own_colours`) is shown in its own colours instead: its object has no
+colour (``color`` None) and is named from its albedo, its dominant ink
+(:mod:`datagen.object_colours`). Real packaging is mostly such prints: large fields of several
+colours whose edges cross a box's faces, which a segmenter must learn not to split objects at.
+One image spans one UV tile, ``datagen.meshes.UV_TILE`` metres of surface, drawn upright (v up =
+the image's top row).
 """
 from __future__ import annotations
 
@@ -33,7 +41,9 @@ import numpy as np
 from datagen.textures import cached_png
 from manifests.errors import InputError
 
-FAMILIES = ("stripes", "blocks", "noise", "dots", "label")
+PRINT_FAMILIES = ("stripes", "blocks", "noise", "dots", "label")  # multiplied by the object's colour
+OWN_COLOURS = "carton"  # shown in its own colours
+FAMILIES = (*PRINT_FAMILIES, OWN_COLOURS)
 VARIANTS = 32
 SIZE = 256
 VERSION = "v1"
@@ -227,7 +237,38 @@ def _label(img: np.ndarray, rng: np.random.Generator) -> None:
         _barcode(img, rng, int(SIZE * 0.72), int(0.06 * SIZE))
 
 
-DRAW = {"stripes": _stripes, "blocks": _blocks, "noise": _noise, "dots": _dots, "label": _label}
+def _carton(img: np.ndarray, rng: np.random.Generator) -> None:
+    """A full-bleed ground ink (white one time in five), 1-3 large fields of other inks (a band of
+    20-50 % of the height, a slanted field, a panel of 35-70 % a side or a disc), a bold name over
+    them, sometimes a badge, and lines of lettering."""
+    img[:] = WHITE if rng.random() < 0.2 else _ink(rng)
+    y, x = np.mgrid[0:SIZE, 0:SIZE] / SIZE
+    for _ in range(int(rng.integers(1, 4))):
+        kind = int(rng.integers(4))
+        ink = _ink(rng) if rng.random() < 0.8 else (WHITE if rng.random() < 0.5 else _dark(rng))
+        if kind == 0:
+            top = rng.uniform(0, 0.7)
+            field = (y >= top) & (y < top + rng.uniform(0.2, 0.5))
+        elif kind == 1:
+            field = (y + rng.uniform(-1, 1) * x) % 1.0 < rng.uniform(0.3, 0.6)
+        elif kind == 2:
+            w, h = rng.uniform(0.35, 0.7, 2)
+            x0, y0 = rng.uniform(0, 1 - w), rng.uniform(0, 1 - h)
+            field = (x >= x0) & (x < x0 + w) & (y >= y0) & (y < y0 + h)
+        else:
+            field = (x - rng.uniform(0.2, 0.8)) ** 2 + (y - rng.uniform(0.2, 0.8)) ** 2 < rng.uniform(0.15, 0.35) ** 2
+        img[field] = ink
+    ink = _dark(rng) if rng.random() < 0.6 else WHITE
+    _text(img, rng, _word(rng, 3, 7), (SIZE * rng.uniform(0.35, 0.65), SIZE * rng.uniform(0.25, 0.5)),
+          SIZE * rng.uniform(0.12, 0.22), ink, bold=True)
+    if rng.random() < 0.6:
+        _badge(img, rng, (int(SIZE * rng.uniform(0.15, 0.85)), int(SIZE * rng.uniform(0.6, 0.85))),
+               int(SIZE * rng.uniform(0.06, 0.12)))
+    _text_lines(img, rng, (int(0.12 * SIZE), int(0.62 * SIZE), int(0.88 * SIZE), int(0.92 * SIZE)), ink,
+                int(rng.integers(1, 4)))
+
+
+DRAW = {"stripes": _stripes, "blocks": _blocks, "noise": _noise, "dots": _dots, "label": _label, OWN_COLOURS: _carton}
 
 
 def _image(family: str, rng: np.random.Generator) -> np.ndarray:
@@ -246,6 +287,15 @@ def object_texture_path(name: str, cache_dir: Path) -> Path:
                       f"{VERSION}/{name}", lambda rng: _image(family, rng))
 
 
-def random_object_texture(rng: np.random.Generator) -> str:
-    """A random object texture name."""
-    return f"{FAMILIES[int(rng.integers(len(FAMILIES)))]}/{int(rng.integers(VARIANTS)):02d}"
+def random_object_texture(rng: np.random.Generator, packaging: float) -> str:
+    """A random object texture name: a ``carton`` print with probability ``packaging``, else one of
+    the ``PRINT_FAMILIES``; draws the same numbers whatever it picks (with ``packaging`` 0 one
+    fewer, the draws of the versions before packaging)."""
+    carton = packaging > 0 and rng.random() < packaging
+    family = PRINT_FAMILIES[int(rng.integers(len(PRINT_FAMILIES)))]
+    return f"{OWN_COLOURS if carton else family}/{int(rng.integers(VARIANTS)):02d}"
+
+
+def own_colours(name: str) -> bool:
+    """Whether object texture ``name`` is shown in its own colours (its object has no colour)."""
+    return name.partition("/")[0] == OWN_COLOURS

@@ -5,6 +5,7 @@ four known colour quadrants, and a textured parametric object."""
 from __future__ import annotations
 
 import hashlib
+import json
 from pathlib import Path
 
 import cv2
@@ -20,8 +21,8 @@ from datagen.colour_names import colour_name
 from datagen.compose import SceneRanges, compose
 from datagen.config import GenerateConfig
 from datagen.meshes import UV_TILE, box, obj_text
-from datagen.object_colours import ALBEDO_LIGHT, albedo_camera, albedo_colour_name
-from datagen.object_textures import FAMILIES, GROUND_SHARE, VARIANTS, object_texture_path
+from datagen.object_colours import ALBEDO_LIGHT, albedo_camera, albedo_colour_name, name_own_colours
+from datagen.object_textures import FAMILIES, GROUND_SHARE, PRINT_FAMILIES, VARIANTS, object_texture_path
 from datagen.render.pybullet_render import PyBulletRenderer
 from datagen.scene import REFERENCE_IRRADIANCE, Light, Scene, SceneObject, Setup
 from manifests.errors import ConfigError, InputError
@@ -33,6 +34,9 @@ QUADRANTS = {"top left": (220, 30, 30), "top right": (30, 200, 30), "bottom left
              "bottom right": (220, 30, 30)}  # RGB of the test PNG's quadrants (its top row is v = 1)
 SLAB = (0.12, 0.12, 0.01)  # m: the textured user mesh, a thin box whose top face shows the whole PNG
 CLASSES = ("box", "bottle", "mug", "bowl", "cup", "drill", "mouse", "banana")
+# sha256 of the canonical JSON of the scenes of seeds 0-2 of ``_ranges(packaging=0.0)`` as the version
+# before packaging prints composed them (``_ranges()`` then): --packaging 0 gives earlier scenes.
+BEFORE_PACKAGING_SHA256 = "91ae9ded9b0004170c6f412e121abcc9b952a4cbb8da173189e377491928b84b"
 
 
 def _geometry_lines(text: str) -> list[str]:
@@ -88,9 +92,10 @@ def test_object_textures_are_fixed_by_their_names_and_mostly_ground(tmp_path):
     for family in FAMILIES:
         for variant in range(0, VARIANTS, 8):
             rgb = cv2.imread(str(object_texture_path(f"{family}/{variant:02d}", tmp_path / "a")))
-            ground = rgb.min(axis=2) >= 0.9 * 255  # the near-white ground the object's colour tints
-            assert ground.mean() >= GROUND_SHARE, (family, variant)
             assert len(np.unique(rgb.reshape(-1, 3) // 32, axis=0)) >= 3, (family, variant)
+            if family in PRINT_FAMILIES:
+                ground = rgb.min(axis=2) >= 0.9 * 255  # the near-white ground the object's colour tints
+                assert ground.mean() >= GROUND_SHARE, (family, variant)
         name = f"{family}/03"
         a = object_texture_path(name, tmp_path / "a").read_bytes()
         assert a == object_texture_path(name, tmp_path / "b").read_bytes()
@@ -120,11 +125,59 @@ def test_looks_are_drawn_deterministically_and_round_trip(cache_dir):
     assert any(o.material["metallic"] > 0 for o in objects) and any(o.material["metallic"] == 0 for o in objects)
 
 
+def test_packaging_prints_are_large_fields_of_several_inks(tmp_path):
+    """A carton print is no near-white ground with some ink: in most of them two or more colours each
+    cover a tenth of the print or more, and most of a print is not near white."""
+    fields, whites = [], []
+    for variant in range(VARIANTS):
+        rgb = cv2.imread(str(object_texture_path(f"carton/{variant:02d}", tmp_path)))
+        _, counts = np.unique(rgb.reshape(-1, 3) // 32, axis=0, return_counts=True)
+        fields.append((counts >= 0.1 * counts.sum()).sum())
+        whites.append((rgb.min(axis=2) >= 0.9 * 255).mean())
+    assert np.mean(np.array(fields) >= 2) >= 0.75, fields
+    assert np.median(whites) < 0.2, np.median(whites)
+
+
+def test_packaging_objects_show_their_print_s_own_colours_and_are_named_from_it(cache_dir):
+    library = Library(cache_dir)
+    for seed in range(3):
+        on_colour = compose(seed, _ranges(object_textures=1.0, packaging=0.5, classes=CLASSES), library)
+        packaged = compose(seed, _ranges(object_textures=1.0, packaging=1.0, classes=CLASSES), library)
+        assert all(o.texture.startswith("carton/") and o.color is None and o.color_name is None
+                   for o in packaged.objects)
+        before, after = on_colour.to_dict(), packaged.to_dict()
+        for a, b in zip(before["objects"], after["objects"]):
+            assert a["texture"].partition("/")[2] == b["texture"].partition("/")[2], "the same variant drawn"
+            for o in (a, b):
+                del o["texture"], o["color"], o["color_name"]
+        assert before == after, "only the prints and the colours change"
+        assert {o.color is None for o in on_colour.objects} == {True, False}
+    box = next(o for o in packaged.objects if o.category == "box")
+    scene = _on_table(SceneObject(**{**box.__dict__, "position": [0.0, 0.0, 0.05]}))
+    client = connect()
+    try:
+        renderer = PyBulletRenderer(build_world(scene, client, library))
+        name_own_colours(scene, renderer)
+        assert scene.objects[0].color_name == albedo_colour_name(renderer, 0) is not None, "named from its albedo"
+    finally:
+        pb.disconnect(client)
+    own, mask = _albedo(scene, library)
+    white, _ = _albedo(_on_table(SceneObject(**{**scene.objects[0].__dict__, "color": [1.0, 1.0, 1.0, 1.0]})), library)
+    tinted, _ = _albedo(_on_table(SceneObject(**{**scene.objects[0].__dict__, "color": [0.9, 0.6, 0.2, 1.0]})), library)
+    assert mask.sum() > 100 and len(np.unique(own[mask] // 32, axis=0)) >= 2
+    assert np.array_equal(own, white) and not np.array_equal(own, tinted), "the print as it is, untinted"
+
+
+def test_no_packaging_composes_the_scenes_of_the_version_before_it(cache_dir):
+    scenes = [compose(seed, _ranges(packaging=0.0), Library(cache_dir)).to_dict() for seed in range(3)]
+    assert hashlib.sha256(json.dumps(scenes, sort_keys=True).encode()).hexdigest() == BEFORE_PACKAGING_SHA256
+
+
 def test_no_textures_and_no_materials_give_the_plain_objects(cache_dir):
     library = Library(cache_dir)
     for seed in range(3):
         plain = compose(seed, _ranges(object_textures=0.0, materials=False), library).to_dict()
-        dressed = compose(seed, _ranges(object_textures=1.0), library).to_dict()
+        dressed = compose(seed, _ranges(object_textures=1.0, packaging=0.0), library).to_dict()
         assert all(o["texture"] is None and o["material"] is None for o in plain["objects"])
         assert any(o["texture"] for o in dressed["objects"])
         for scene in (plain, dressed):  # the rest of the scene is drawn from other streams: unchanged
@@ -194,7 +247,7 @@ def test_textured_objects_keep_the_colour_name_of_their_colour(cache_dir):
     """The renderers multiply a print by the object's colour; its near-white ground dominates, so
     the object's albedo (what :mod:`datagen.object_colours` names) has the name of its colour."""
     library = Library(cache_dir)
-    scenes = [compose(seed, _ranges(object_textures=1.0, classes=CLASSES), library) for seed in range(3)]
+    scenes = [compose(seed, _ranges(object_textures=1.0, packaging=0.0, classes=CLASSES), library) for seed in range(3)]
     client = connect()
     agree = []
     try:
@@ -291,6 +344,23 @@ def test_blender_prints_a_procedural_texture_with_the_objects_material(cache_dir
     assert Path(image.filepath) == object_texture_path("label/05", library.cache_dir)
 
 
-def test_the_share_of_textured_objects_is_checked():
-    with pytest.raises(ConfigError):
+def test_blender_shows_a_packaging_print_in_its_own_colours(cache_dir):
+    pytest.importorskip("bpy")
+    import bpy
+
+    from datagen.render.blender_render import BlenderConfig, BlenderRenderer
+    obj = SceneObject(mesh_id="parametric/box/001", category="box", scale=[1.0] * 3, color=None,
+                      position=[0.0, 0.0, 0.05], orientation=[0.0, 0.0, 0.0, 1.0], texture="carton/05")
+    library = Library(cache_dir)
+    BlenderRenderer(_on_table(obj), library, BlenderConfig(samples=1))
+    nodes = bpy.data.materials["object0_0"].node_tree.nodes
+    assert next(n.image for n in nodes if n.type == "TEX_IMAGE").filepath == str(
+        object_texture_path("carton/05", library.cache_dir))
+    assert list(next(n for n in nodes if n.type == "MIX").inputs["B"].default_value) == [1.0] * 4, "no tint"
+
+
+def test_the_shares_of_textured_and_packaging_objects_are_checked():
+    with pytest.raises(ConfigError, match="object_textures"):
         GenerateConfig(object_textures=1.5).validate()
+    with pytest.raises(ConfigError, match="packaging"):
+        GenerateConfig(packaging=-0.1).validate()

@@ -124,6 +124,11 @@ def register(sub: argparse._SubParsersAction) -> None:
                         "(stripes, blocks, noise, dots, printed labels with lettering and a logo; several "
                         "colours each) multiplied by their colour; the rest keep one plain colour (default "
                         f"{d.object_textures:g}; 0 = plain colours)")
+    p.add_argument("--packaging", type=float, default=d.packaging, metavar="P",
+                   help="share of those print textures that are packaging in its own colours instead of "
+                        "being multiplied by the object's colour: a full-bleed ink with large fields of other "
+                        "inks across the faces, a name, a badge and lettering; such an object is named from "
+                        f"its dominant ink (default {d.packaging:g}; 0 = every print on the object's colour)")
     p.add_argument("--neutral-objects", type=float, default=d.neutral_objects, metavar="P",
                    help="share of the recoloured objects given a near-neutral colour instead of a hue: white, "
                         "grey or black (nearly no saturation, any lightness), as much real packaging, crockery "
@@ -167,7 +172,8 @@ def config_of(args: argparse.Namespace) -> GenerateConfig:
                           shard_scenes=args.shard_scenes,
                           renderer=args.renderer, samples=args.samples, denoise=args.denoise,
                           elevation=args.elevation, distance=args.distance, camera=args.camera,
-                          room=args.room, object_textures=args.object_textures, materials=args.materials,
+                          room=args.room, object_textures=args.object_textures, packaging=args.packaging,
+                          materials=args.materials,
                           rgb_effects=args.rgb_effects, objects_scale=args.objects_scale,
                           neutral_objects=args.neutral_objects)
 
