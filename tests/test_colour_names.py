@@ -14,6 +14,7 @@ from target_fixtures import cartons_sample
 from amodal.grasp.targets import instance_names
 from datagen.colour_names import NAMES, PALETTE, colour_name, pixels_colour_name, srgb_to_lab
 from datagen.object_colours import recorded_colour_name
+from datagen.object_textures import own_colours
 from datagen.pipeline import scene_samples, tasks
 from datagen.scene import Scene
 
@@ -65,7 +66,9 @@ def test_generated_objects_record_their_colour_name(cache_dir):
     own = {"duck": "yellow", "pybullet_mug": "red"}                # from their albedo (texture, URDF material)
     assert {obj["category"] for obj in objects} == {"box", "duck", "pybullet_mug"}
     for obj in objects:
-        if obj["color"] is None:
+        if obj["texture"] is not None and own_colours(obj["texture"]):
+            assert obj["color"] is None and obj["color_name"] in PALETTE, "a packaging print: its albedo's name"
+        elif obj["color"] is None:
             assert obj["color_name"] == own[obj["category"]]
         else:
             assert obj["color_name"] == colour_name(obj["color"])

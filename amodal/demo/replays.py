@@ -66,7 +66,8 @@ def fill_foam(manifest: Path, jobs: list[GraspJob], foam_store: str) -> None:
     from amodal.grasp.runner import fill_foam_store, replayed_images
     from manifests.worker_pool import run_unordered
     workers, calls, taken = stage_workers(), [], set()
-    for config in {repr(c): c for c in (job_config(job, foam_store) for job in jobs)}.values():
+    distinct = {repr(c): c for c in (job_config(job, foam_store) for job in jobs)}  # a config is not hashable
+    for config in distinct.values():
         images = [i for i in replayed_images(manifest, config) if i not in taken]
         taken.update(images)
         calls += [(str(manifest), config, images[w::workers]) for w in range(workers) if images[w::workers]]
