@@ -106,6 +106,12 @@ class ReplayConfig:
     arm: ArmConfig = field(default_factory=ArmConfig)
 
 
+def regenerates_foam(config: ReplayConfig) -> bool:
+    """Whether a trial of ``config`` regenerates its scene's foam: to draw it, or to put the foam
+    near the grasp in the physics."""
+    return config.foam_visuals or config.foam_physics == "local"
+
+
 def trial_record(sample: manifests.Sample, k: int, reason: str = "") -> dict:
     """The record of a trial of instance ``k`` of ``sample`` before it runs: a Fail for ``reason``."""
     return {"key": sample.key, "instance_id": int(sample.instance_ids[k]), "category": sample.categories[k],
@@ -138,7 +144,7 @@ def replay_trial(sample: manifests.Sample, k: int, mask: np.ndarray, config: Rep
     local = config.foam_physics == "local"
     client = pb.connect(pb.DIRECT)
     try:
-        scene, world = rebuild_world(meta, client, library, foam=config.foam_visuals or local,
+        scene, world = rebuild_world(meta, client, library, foam=regenerates_foam(config),
                                      foam_visuals=config.foam_visuals, foam_store=foam_store)
         arm = KinovaArm(client, library.cache_dir, config.arm)
         foam = None
@@ -259,7 +265,7 @@ def replay_library(ds: manifests.Dataset, config: ReplayConfig) -> Library:
 def replayed_images(dataset: str | Path, config: ReplayConfig) -> list[int]:
     """The images of ``dataset`` whose scenes' foam a replay of ``config`` regenerates, one per
     scene (the first of its views), in trial order; none when its trials leave the foam out."""
-    if not (config.foam_visuals or config.foam_physics == "local"):
+    if not regenerates_foam(config):
         return []
     images: dict[str, int] = {}
     with manifests.opened(dataset) as ds:
