@@ -122,7 +122,7 @@ def _objects(rng: np.random.Generator, ranges: SceneRanges, library: Library, se
         if color is not None and neutral is not None:
             color = neutral
         texture, material = _looks(looks, ranges, asset.source == "parametric")
-        if texture is not None and own_colours(texture):
+        if own_colours(texture):
             color = None  # a print in its own colours: named from its albedo (datagen.object_colours)
         out.append(SceneObject(mesh_id=asset.mesh_id, category=category, scale=[float(s) for s in scale],
                                color=color, color_name=None if color is None else colour_name(color),

@@ -296,6 +296,7 @@ def random_object_texture(rng: np.random.Generator, packaging: float) -> str:
     return f"{OWN_COLOURS if carton else family}/{int(rng.integers(VARIANTS)):02d}"
 
 
-def own_colours(name: str) -> bool:
-    """Whether object texture ``name`` is shown in its own colours (its object has no colour)."""
-    return name.partition("/")[0] == OWN_COLOURS
+def own_colours(name: str | None) -> bool:
+    """Whether object texture ``name`` (None: no texture) is shown in its own colours (its object
+    has no colour)."""
+    return name is not None and name.partition("/")[0] == OWN_COLOURS

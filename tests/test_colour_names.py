@@ -66,7 +66,7 @@ def test_generated_objects_record_their_colour_name(cache_dir):
     own = {"duck": "yellow", "pybullet_mug": "red"}                # from their albedo (texture, URDF material)
     assert {obj["category"] for obj in objects} == {"box", "duck", "pybullet_mug"}
     for obj in objects:
-        if obj["texture"] is not None and own_colours(obj["texture"]):
+        if own_colours(obj["texture"]):
             assert obj["color"] is None and obj["color_name"] in PALETTE, "a packaging print: its albedo's name"
         elif obj["color"] is None:
             assert obj["color_name"] == own[obj["category"]]
