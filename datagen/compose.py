@@ -2,7 +2,8 @@
 
 Each aspect draws from its own child of the scene's ``SeedSequence`` (support, objects, foam,
 views), so changing how one aspect is sampled never changes the others. Objects get a random
-class, asset, scale (per axis for parametric meshes, uniform for pybullet_data models; user models
+class, asset, scale (per axis for parametric meshes, uniform for pybullet_data models, both then
+multiplied by a size factor drawn in ``object_size`` from a stream of their own; user models
 get their file's unit in metres (``--objects-scale``, drawing nothing), or under ``fit`` a uniform
 scale drawn so that their largest extent lies in ``FIT_EXTENT``), colour (parametric meshes and
 blobs: a hue, or for the share ``neutral_objects`` of them white, grey or black, chosen from a stream
@@ -32,11 +33,12 @@ TABLE_FOAM_HALF = 0.22
 TABLE_MOUND_HALF = 0.32  # room for a mound over a tall object's end to fall off before the region's edge
 BIN_MARGIN = 0.03
 MIN_FOAM_DEPTH = 0.001
+BUILT_IN = ("parametric", "pybullet_data")  # asset sources whose size the generator draws (SceneRanges.object_size)
 METALLIC_SHARE = 0.15  # of objects with a material (SceneRanges.materials)
 # Children of a scene's SeedSequence: support, objects, foam, views (the first four, as before rooms),
-# room, object looks (textures, materials), object tones (neutral or not). A child's numbers do not
-# depend on how many are spawned, so a stream added last leaves the others' draws as they were.
-STREAMS = 7
+# room, object looks (textures, materials), object tones (neutral or not), object sizes. A child's
+# numbers do not depend on how many are spawned, so a stream added last leaves the others' draws as they were.
+STREAMS = 8
 # A near-neutral object colour (_tone): saturation and value ranges (white card, grey plastic, black
 # rubber; real tabletop objects are often these, the floor and walls of the room are too).
 NEUTRAL_SATURATION, NEUTRAL_VALUE = (0.0, 0.12), (0.1, 0.97)
@@ -75,6 +77,7 @@ class SceneRanges:
     camera: str = "d435"  # intrinsics: d435, kinect or "fx,fy,cx,cy" (datagen.cameras)
     objects_scale: str = "auto"  # user meshes' unit: auto, m, mm or fit (datagen.assets.OBJECT_SCALES)
     neutral_objects: float = 0.35  # share of recoloured objects given a near-neutral colour (_tone)
+    object_size: tuple[float, float] = (1.0, 1.0)  # factor on the built-in objects' drawn dimensions
 
 
 def _color(rng: np.random.Generator) -> list[float]:
@@ -101,7 +104,8 @@ def drop_area(setup: Setup) -> list[float]:
 
 
 def _objects(rng: np.random.Generator, ranges: SceneRanges, library: Library, setup: Setup,
-             looks: np.random.Generator, tones: np.random.Generator) -> list[SceneObject]:
+             looks: np.random.Generator, tones: np.random.Generator,
+             sizes: np.random.Generator) -> list[SceneObject]:
     x0, y0, x1, y1 = drop_area(setup)
     out = []
     for _ in range(int(rng.integers(ranges.objects[0], ranges.objects[1] + 1))):
@@ -116,6 +120,9 @@ def _objects(rng: np.random.Generator, ranges: SceneRanges, library: Library, se
             scale = [float(rng.uniform(*FIT_EXTENT)) / library.largest_extent(asset)] * 3
         else:
             scale = [library.unit_scale(asset, ranges.objects_scale)] * 3
+        size = float(sizes.uniform(*ranges.object_size))  # drawn for every object: one never shifts another's
+        if asset.source in BUILT_IN:
+            scale = [s * size for s in scale]
         q = rng.normal(size=4)
         color = _color(rng) if asset.recolor else None
         neutral = _tone(tones, ranges.neutral_objects)
@@ -193,7 +200,7 @@ def _light(rng: np.random.Generator, sharp_probability: float) -> Light:
 
 def compose(seed: int, ranges: SceneRanges, library: Library) -> Scene:
     """A random scene (objects not yet dropped, foam not yet placed) from ``seed``."""
-    r_setup, r_objects, r_foam, r_views, r_room, r_looks, r_tones = (
+    r_setup, r_objects, r_foam, r_views, r_room, r_looks, r_tones, r_sizes = (
         np.random.default_rng(s) for s in np.random.SeedSequence(seed).spawn(STREAMS))
     setup = _setup(r_setup, ranges.setup)
     if ranges.room:
@@ -202,5 +209,5 @@ def compose(seed: int, ranges: SceneRanges, library: Library) -> Scene:
     cameras = [sample_camera(r_views, drop_area(setup), setup.floor, ranges.width, ranges.height, views)
                for _ in range(ranges.views)]
     lights = [_light(r_views, ranges.sharp_probability) for _ in range(ranges.views)]
-    return Scene(setup=setup, objects=_objects(r_objects, ranges, library, setup, r_looks, r_tones),
+    return Scene(setup=setup, objects=_objects(r_objects, ranges, library, setup, r_looks, r_tones, r_sizes),
                  foam=_foam(r_foam, ranges, setup), cameras=cameras, lights=lights)

@@ -18,6 +18,7 @@ if TYPE_CHECKING:
 
 SHARD_SCENES = 8  # 40 images per shard at 5 views: fine-grained resume, enough shards for the workers
 DEPTH_NOISE = ("none", "realsense", "d435")
+OBJECT_SIZE_LIMITS = (0.25, 4.0)  # the factor on the built-in objects' dimensions (object_size)
 
 
 @dataclass
@@ -59,6 +60,7 @@ class GenerateConfig:
     objects_scale: str = "auto"  # user meshes' unit (datagen.assets.OBJECT_SCALES)
     rgb_effects: bool = True
     neutral_objects: float = 0.35
+    object_size: tuple[float, float] = (1.0, 1.0)  # factor on the built-in objects' dimensions, drawn per object
 
     def validate(self) -> None:
         """Raise InputError for values no scene can be made with, or the renderer cannot render with."""
@@ -79,6 +81,8 @@ class GenerateConfig:
                   (0 <= self.object_textures <= 1, "object_textures", "need a share 0..1"),
                   (0 <= self.packaging <= 1, "packaging", "need a share 0..1"),
                   (0 <= self.neutral_objects <= 1, "neutral_objects", "need a share 0..1"),
+                  (OBJECT_SIZE_LIMITS[0] <= self.object_size[0] <= self.object_size[1] <= OBJECT_SIZE_LIMITS[1],
+                   "object_size", f"need {OBJECT_SIZE_LIMITS[0]:g} <= LO <= HI <= {OBJECT_SIZE_LIMITS[1]:g}"),
                   (self.shard_scenes >= 1, "shard_scenes", "need >= 1"),
                   (self.renderer in RENDERERS, "renderer", f"use one of {', '.join(RENDERERS)}"),
                   (self.instances in POOLS, "instances", f"use one of {', '.join(POOLS)}"),
@@ -110,4 +114,5 @@ class GenerateConfig:
                            room=self.room, object_textures=self.object_textures, packaging=self.packaging,
                            materials=self.materials,
                            elevation=tuple(self.elevation), distance=tuple(self.distance), camera=self.camera,
-                           objects_scale=self.objects_scale, neutral_objects=self.neutral_objects)
+                           objects_scale=self.objects_scale, neutral_objects=self.neutral_objects,
+                           object_size=tuple(self.object_size))

@@ -178,6 +178,8 @@ def test_scales_draw_nothing_new_and_fit_bounds_the_largest_extent(tmp_path, cac
     assert [o.scale for o in scenes["auto"].objects] == [o.scale for o in scenes["m"].objects] == [[1.0] * 3] * 6
     assert [o.scale for o in scenes["mm"].objects] == [[0.001] * 3] * 6
     assert [o.position for o in scenes["mm"].objects] == [o.position for o in scenes["m"].objects]
+    sized = compose(7, SceneRanges(objects=(6, 6), classes=("crate", "huge"), object_size=(2.0, 2.0)), lib)
+    assert sized.to_dict() == scenes["auto"].to_dict(), "--object-size leaves user meshes to --objects-scale"
     extents = [o.scale[0] * {"crate": 0.1, "huge": 2000.0}[o.category] for o in scenes["fit"].objects]
     assert all(FIT_EXTENT[0] <= e <= FIT_EXTENT[1] for e in extents) and len(set(extents)) == 6
     assert {o.category for o in scenes["fit"].objects} == {"crate", "huge"}

@@ -173,6 +173,29 @@ def test_no_packaging_composes_the_scenes_of_the_version_before_it(cache_dir):
     assert hashlib.sha256(json.dumps(scenes, sort_keys=True).encode()).hexdigest() == BEFORE_PACKAGING_SHA256
 
 
+def test_an_object_size_factor_scales_the_built_in_objects_and_nothing_else(cache_dir):
+    library, seen = Library(cache_dir), set()
+    for seed in range(3):
+        plain = compose(seed, _ranges(), library).to_dict()
+        fixed = compose(seed, _ranges(object_size=(1.5, 1.5)), library).to_dict()
+        drawn = compose(seed, _ranges(object_size=(1.0, 2.0)), library).to_dict()
+        factors = []
+        for before, big, some in zip(plain["objects"], fixed["objects"], drawn["objects"]):
+            seen.add(before["mesh_id"].split("/")[0])
+            assert big["scale"] == pytest.approx([1.5 * s for s in before["scale"]], rel=1e-12)
+            ratios = np.array(some["scale"]) / np.array(before["scale"])
+            assert np.ptp(ratios) < 1e-12 and 1.0 <= ratios[0] <= 2.0, "one factor per object, in range"
+            factors.append(ratios[0])
+            for o in (before, big, some):
+                del o["scale"]
+        assert plain == fixed == drawn, "sizes come from a stream of their own: the rest is unchanged"
+        assert len(set(np.round(factors, 9))) == len(factors), "a factor drawn per object"
+    assert seen == {"parametric", "pybullet_data"}
+    for bad in ((0.1, 1.0), (2.0, 1.0), (1.0, 5.0)):
+        with pytest.raises(ConfigError, match="object_size"):
+            GenerateConfig(object_size=bad).validate()
+
+
 def test_no_textures_and_no_materials_give_the_plain_objects(cache_dir):
     library = Library(cache_dir)
     for seed in range(3):

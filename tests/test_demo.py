@@ -76,7 +76,8 @@ def test_the_same_job_resumes_and_another_is_refused(quick_demo, capsys):
     settings = before.index("## Held-out evaluation")
     assert (out / "report.md").read_text()[settings:] == before[settings:]
     for args, differs in ((["--quick", "--seed", "2"], "seed: 0 -> 2"), ([], "quick: True -> False"),
-                          (["--quick", "--segmenter-steps", "5"], "chain_plan.segment_steps: 2 -> 5")):
+                          (["--quick", "--segmenter-steps", "5"], "chain_plan.segment_steps: 2 -> 5"),
+                          (["--quick", "--object-size", "1:1.5"], "plan.object_size: [1.0, 1.0] -> [1.0, 1.5]")):
         assert main(["demo", "--out", str(out), *args]) == 2
         err = capsys.readouterr().err
         assert f"{out}: holds a different demo job" in err and differs in err

@@ -163,3 +163,13 @@ def test_a_demo_with_no_segmenter_steps_is_refused_before_any_stage(tmp_path, ca
         main(["demo", "--out", str(tmp_path / "demo"), "--segmenter-steps", "0"])
     assert exit_.value.code == 2 and "--segmenter-steps: must be >= 1, got 0" in capsys.readouterr().err
     assert not (tmp_path / "demo").exists()
+
+
+def test_a_demo_with_an_impossible_object_size_is_refused_before_any_stage(tmp_path, capsys):
+    from amodal.cli import main
+    with pytest.raises(SystemExit) as exit_:
+        main(["demo", "--out", str(tmp_path / "demo"), "--quick", "--object-size", "1.5:1"])
+    assert exit_.value.code == 2 and "LO must not exceed HI" in capsys.readouterr().err
+    assert main(["demo", "--out", str(tmp_path / "demo"), "--quick", "--object-size", "0.1:1"]) == 2
+    assert "object_size" in capsys.readouterr().err
+    assert not (tmp_path / "demo").exists()

@@ -3,7 +3,7 @@ from __future__ import annotations
 
 import argparse
 
-from amodal.commands.options import positive_int
+from amodal.commands.options import positive_int, value_range
 from amodal.demo.plan import FULL_CHAIN, segmenter_steps
 
 
@@ -37,6 +37,11 @@ def register(sub: argparse._SubParsersAction) -> None:
                              "them adds about 0.4 s on 2 AVX2-only cores. It is far from converged: trained "
                              "4120 steps it found 11 and 10 of the 26 objects of real frames where 2060 found 8 "
                              "and 7 (docs/REAL_FRAMES.md)")
+    parser.add_argument("--object-size", type=value_range(float), default=None, metavar="LO:HI",
+                        help="multiply every generated object's dimensions by a factor drawn uniformly in LO:HI "
+                             "(amodal generate --object-size; default 1:1, the classes' own size ranges); "
+                             "recorded in the job. Real packaging is often larger than those ranges: a segmenter "
+                             "trained on 1:1.5 found more of the real panel's objects (docs/REAL_FRAMES.md)")
     parser.set_defaults(func=run)
 
 
@@ -45,6 +50,6 @@ def run(args: argparse.Namespace) -> int:
     require("torch", "torchvision", "pybullet", "matplotlib")
     from amodal.demo import run_demo
     report = run_demo(args.out, quick=args.quick, seed=args.seed, real=args.real,
-                      segmenter_steps=args.segmenter_steps)
+                      segmenter_steps=args.segmenter_steps, object_size=args.object_size)
     print(f"wrote {report}")
     return 0

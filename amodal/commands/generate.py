@@ -134,6 +134,12 @@ def register(sub: argparse._SubParsersAction) -> None:
                         "grey or black (nearly no saturation, any lightness), as much real packaging, crockery "
                         f"and plastic is; drawn from a stream of its own (default {d.neutral_objects:g}; 0 = every "
                         "object a hue)")
+    p.add_argument("--object-size", type=value_range(float), default=d.object_size, metavar="LO:HI",
+                   help="factor on the dimensions of the built-in objects (the parametric classes and the "
+                        "pybullet_data models; not --objects meshes, which --objects-scale sizes), drawn uniformly "
+                        "per object from a stream of its own (default "
+                        f"{span(d.object_size)}: the classes' own size ranges); real packaging is often larger "
+                        "than the classes' ranges (docs/REAL_FRAMES.md)")
     p.add_argument("--materials", type=on_off, metavar="{on,off}", default=d.materials,
                    help="on (default): per-object roughness, specular strength and 15%% metallic objects, "
                         "recorded with each object and used by --renderer blender (the pybullet renderer has "
@@ -175,7 +181,7 @@ def config_of(args: argparse.Namespace) -> GenerateConfig:
                           room=args.room, object_textures=args.object_textures, packaging=args.packaging,
                           materials=args.materials,
                           rgb_effects=args.rgb_effects, objects_scale=args.objects_scale,
-                          neutral_objects=args.neutral_objects)
+                          neutral_objects=args.neutral_objects, object_size=args.object_size)
 
 
 def run(args: argparse.Namespace) -> int:

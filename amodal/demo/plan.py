@@ -24,6 +24,7 @@ class DemoPlan:
     batch_size: int
     grasp_scenes: int
     val_images: int
+    object_size: tuple[float, float] = (1.0, 1.0)  # the generator's factor on the objects' dimensions
 
 
 # 48 held-out scenes (about 480 instances): fewer make the held-out set's own sampling error as

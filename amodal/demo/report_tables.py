@@ -15,7 +15,8 @@ EVAL_NAMES = {**{name: f"{title(name)} (baseline)" for name in TITLES}, "lacnet"
 PLAN_LABELS = {"train_scenes": "training scenes", "heldout_scenes": "held-out scenes", "views": "views per scene",
                "width": "image width (px)", "height": "image height (px)", "objects": "objects per scene",
                "foam_depth": "mean foam depth (m)", "steps": "training steps", "size": "crop size (px)",
-               "grasp_scenes": "grasp scenes (one object each)", "val_images": "validation images"}
+               "grasp_scenes": "grasp scenes (one object each)", "val_images": "validation images",
+               "object_size": "object size factor"}
 
 
 def plan_table(plan, extra: dict[str, str] | None = None) -> str:

@@ -2,6 +2,7 @@
 from __future__ import annotations
 
 import functools
+from dataclasses import replace
 from pathlib import Path
 
 from amodal.demo import plan as plans
@@ -14,13 +15,15 @@ from amodal.demo.report import write_report
 from amodal.demo.stages import baseline_evals, evaluate_lacnet, generate, scene_data, train
 from amodal.evaluation.reuse import cached, made_from
 from amodal.runtime import in_background_process, package_version, shared_threads
+from datagen.config import GenerateConfig
 
 
 def run_demo(out: str | Path, *, quick: bool = False, seed: int = 0, real: str | Path | None = None,
-             segmenter_steps: int | None = None) -> Path:
+             segmenter_steps: int | None = None, object_size: tuple[float, float] | None = None) -> Path:
     """Run every stage into ``out``, scoring the models on the real frames of the folder ``real``
     too when given (``amodal.demo.real_frames``), the segmenter trained ``segmenter_steps`` steps
-    (None: its preset's); returns the path of ``report.md``."""
+    (None: its preset's), every generated object's dimensions multiplied by a factor drawn in
+    ``object_size`` (None: the plan's, 1:1); returns the path of ``report.md``."""
     from amodal.browse import SiteConfig, build_site
     from amodal.evaluation import GROUND_TRUTH
     out = Path(out)
@@ -28,6 +31,9 @@ def run_demo(out: str | Path, *, quick: bool = False, seed: int = 0, real: str |
         check_panel(Path(real))  # before the long stages, not after them
     plan, chain_plan, estimate = (QUICK, QUICK_CHAIN, QUICK_ESTIMATE) if quick else (FULL, FULL_CHAIN, FULL_ESTIMATE)
     chain_plan, estimate = with_segmenter_steps(chain_plan, estimate, segmenter_steps)
+    if object_size is not None:
+        plan = replace(plan, object_size=tuple(object_size))
+        GenerateConfig(object_size=plan.object_size).validate()  # before the long stages, not after them
     out.mkdir(parents=True, exist_ok=True)
     job = job_record(seed=seed, quick=quick, plan=plan, chain_plan=chain_plan, version=package_version())
     claim(out, job)
