@@ -40,8 +40,8 @@ def register(sub: argparse._SubParsersAction) -> None:
     parser.add_argument("--object-size", type=value_range(float), default=None, metavar="LO:HI",
                         help="multiply every generated object's dimensions by a factor drawn uniformly in LO:HI "
                              "(amodal generate --object-size; default 1:1, the classes' own size ranges); "
-                             "recorded in the job. Real packaging is often larger than those ranges: a segmenter "
-                             "trained on 1:1.5 found more of the real panel's objects (docs/REAL_FRAMES.md)")
+                             "recorded in the job. Real packaging is often larger than those ranges; what 1:1.5 did to "
+                             "the demo's figures on real and generated frames: docs/EXPERIMENTS.md")
     parser.set_defaults(func=run)
 
 
