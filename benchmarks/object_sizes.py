@@ -62,8 +62,9 @@ def main() -> None:
         if not len(extents):
             print(f"| {path} | 0 | - | - |")
             continue
-        e, s = np.percentile(extents, [10, 50, 90, 100]), np.percentile(shares, [50, 90])
-        print(f"| {path} | {len(extents)} | {e[0]:.3f} / {e[1]:.3f} / {e[2]:.3f} / {e[3]:.3f} | {s[0]:.3f} / {s[1]:.3f} |")
+        size = " / ".join(f"{v:.3f}" for v in np.percentile(extents, [10, 50, 90, 100]))
+        share = " / ".join(f"{v:.3f}" for v in np.percentile(shares, [50, 90]))
+        print(f"| {path} | {len(extents)} | {size} | {share} |")
 
 
 if __name__ == "__main__":
