@@ -17,6 +17,7 @@ import argparse
 import numpy as np
 
 import manifests
+from amodal.grasp.points import back_project
 
 MIN_POINTS = 30  # fewer valid pixels give no size
 
@@ -26,8 +27,7 @@ def extent(depth: np.ndarray, mask: np.ndarray, K: np.ndarray) -> float | None:
     ys, xs = np.nonzero(mask & (depth > 0))
     if len(xs) < MIN_POINTS:
         return None
-    z = depth[ys, xs].astype(np.float64)
-    points = np.stack([(xs - K[0, 2]) * z / K[0, 0], (ys - K[1, 2]) * z / K[1, 1], z], axis=1)
+    points = back_project(np.stack([xs, ys]), depth[ys, xs].astype(np.float64), K).T
     points -= points.mean(axis=0)
     along = points @ np.linalg.svd(points, full_matrices=False)[2][0]
     return float(np.percentile(along, 98) - np.percentile(along, 2))

@@ -36,6 +36,11 @@ def test_back_projection_of_a_plane_at_known_distance():
         world = pose[:3, :3] @ camera_point + pose[:3, 3]
         assert world[2] == pytest.approx(0.2)
         np.testing.assert_allclose(project(world, K, pose), [u, v], atol=1e-9)
+    pixels, depths = np.array([[319.5, 0.0, 639.0], [239.5, 0.0, 100.0]]), np.array([0.3, 0.5, 1.2])
+    columns = back_project(pixels, depths, K)
+    assert columns.shape == (3, 3)
+    for i in range(3):
+        np.testing.assert_allclose(columns[:, i], back_project(pixels[:, i], depths[i], K), rtol=1e-12)
 
 
 def test_top_grasp_of_a_rotated_box_seen_from_above():

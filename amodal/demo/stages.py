@@ -32,7 +32,7 @@ def generate(out: Path, plan: DemoPlan, *, seed: int, scenes: int, single: bool 
                             objects_per_scene=(1, 1) if single else plan.objects,
                             foam_depth=GRASP_FOAM_DEPTH if single else plan.foam_depth,
                             foam_cover=GRASP_COVER if single else None, classes=list(classes), val_fraction=0.0,
-                            instances=instances, depth_noise="d435", object_size=tuple(plan.object_size))
+                            instances=instances, depth_noise="d435", object_size=plan.object_size)
     return in_stage_process(functools.partial(run, workers=stage_workers(), version=package_version()), config, out)
 
 

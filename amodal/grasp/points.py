@@ -123,9 +123,11 @@ def robust_depth(depth: np.ndarray, pixel: np.ndarray, window: int = DEPTH_WINDO
     return float(np.median(valid))
 
 
-def back_project(pixel: np.ndarray, z: float, K: np.ndarray) -> np.ndarray:
-    """(3,) camera-frame point at z-depth ``z`` seen at ``pixel`` through intrinsics ``K``."""
-    ray = np.linalg.solve(np.asarray(K, dtype=np.float64), [pixel[0], pixel[1], 1.0])
+def back_project(pixel: np.ndarray, z: float | np.ndarray, K: np.ndarray) -> np.ndarray:
+    """(3,) camera-frame point at z-depth ``z`` seen at ``pixel`` (u, v) through intrinsics ``K``;
+    for (2, N) pixels and (N,) depths the (3, N) points."""
+    pixel = np.asarray(pixel, dtype=np.float64)
+    ray = np.linalg.solve(np.asarray(K, dtype=np.float64), np.concatenate([pixel, np.ones((1,) + pixel.shape[1:])]))
     return ray / ray[2] * z
 
 
