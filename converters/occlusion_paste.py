@@ -22,7 +22,9 @@ One output sample per version, key ``<source key>_t<target id>_v<version>``, spl
   the paste made are known; else as the source had it) and ``occlusion_paste``: ``source_key``,
   ``target``, ``occluder``, ``pasted`` (instance ids), ``version``, ``shift`` [dx, dy] pixels,
   ``depth_shift`` metres, ``covered`` (the share of the target's visible area now hidden),
-  ``requested`` (the share drawn), ``cover``, ``gap``, ``seed``.
+  ``requested`` (the share drawn), ``cover``, ``gap``, ``seed`` and ``hidden_in_frame``: the ids of
+  the source instances that the source frame already shows partly hidden (:func:`hidden_in_frame`;
+  for a source whose amodal masks were unknown their amodal masks, the visible ones, are too small).
 
 The shift is drawn among those that keep the whole copy inside the image, cover a share inside
 ``cover`` and come within ``TOLERANCE`` of the share drawn as near as any does; a version that no
@@ -37,6 +39,7 @@ import functools
 from dataclasses import asdict, dataclass
 from pathlib import Path
 
+import cv2
 import numpy as np
 from scipy.signal import fftconvolve
 
@@ -49,6 +52,8 @@ from manifests.errors import ConfigError
 from manifests.sample import SCENE_FIELDS, Sample
 
 TOLERANCE = 0.02     # shares within this of the best reachable one are drawn from alike
+HIDDEN_RING = 2      # px: the ring just outside a visible mask that hidden_in_frame reads
+HIDDEN_SHARE = 0.1   # share of that ring's valid pixels that must lie nearer for "hidden in the frame"
 PASTED = "pasted"    # meta["amodal"] of a version of a frame whose amodal masks were unknown
 
 
@@ -128,10 +133,29 @@ def depth_shift(source: np.ndarray, under: np.ndarray, gap: float, scale: float 
     return shift if scale is None else float(np.floor(shift / scale)) * scale
 
 
+def hidden_in_frame(depth: np.ndarray, visible: np.ndarray, gap: float) -> np.ndarray:
+    """(N,) bool: which of the (N, H, W) bool ``visible`` masks the frame shows partly hidden behind
+    something nearer: at least :data:`HIDDEN_SHARE` of the valid ``depth`` pixels (metres, 0 =
+    invalid) of the :data:`HIDDEN_RING` px ring just outside the mask lie ``gap`` or more in front of
+    the mask's nearest valid pixel within ``HIDDEN_RING + 1`` px of them (an occluder's outline is a
+    depth step towards the camera)."""
+    ring_kernel = np.ones((2 * HIDDEN_RING + 1,) * 2, np.uint8)
+    near_kernel = np.ones((2 * HIDDEN_RING + 3,) * 2, np.uint8)
+    far = np.float32(np.inf)
+    out = np.zeros(len(visible), dtype=bool)
+    for k, mask in enumerate(visible):
+        ring = cv2.dilate(mask.astype(np.uint8), ring_kernel).astype(bool) & ~mask
+        inside = np.where(mask & (depth > 0), depth, far).astype(np.float32)
+        nearest = cv2.erode(inside, near_kernel, borderValue=float(far))   # min over the neighbourhood
+        valid = ring & (depth > 0) & np.isfinite(nearest)
+        out[k] = valid.any() and float(np.mean(depth[valid] < nearest[valid] - gap)) >= HIDDEN_SHARE
+    return out
+
+
 def paste(sample: Sample, target: int, occluder: int, rng: np.random.Generator, config: OccludeConfig,
-          version: int) -> Sample | None:
+          version: int, *, hidden: list[int]) -> Sample | None:
     """One occluded version of ``sample`` (rows ``target`` and ``occluder``), or None when it
-    cannot be made (module docstring)."""
+    cannot be made (module docstring); ``hidden`` the ids :func:`hidden_in_frame` found in it."""
     share = float(rng.uniform(*config.cover))
     placed = choose_shift(sample.visible_masks[target], sample.visible_masks[occluder], share, config.cover, rng)
     if placed is None:
@@ -167,7 +191,7 @@ def paste(sample: Sample, target: int, occluder: int, rng: np.random.Generator, 
     meta["occlusion_paste"] = {"source_key": sample.key, "target": int(ids[target]), "occluder": int(ids[occluder]),
                                "pasted": new_id, "version": version, "shift": [dx, dy], "depth_shift": shift,
                                "covered": covered, "requested": share, "cover": list(config.cover),
-                               "gap": config.gap, "seed": config.seed}
+                               "gap": config.gap, "seed": config.seed, "hidden_in_frame": hidden}
     return Sample(rgb=rgb, depth=depth, depth_scale=scale,
                   visible_masks=np.concatenate([sample.visible_masks & ~pasted, pasted[None]]),
                   amodal_masks=np.concatenate([sample.amodal_masks, pasted[None]]), K=sample.K,
@@ -180,11 +204,12 @@ def occlude_frame(config: OccludeConfig, task: dict) -> list[tuple[Sample, str |
     sample = _dataset(config.dataset).get(task["key"])
     rng = np.random.default_rng([config.seed, task["index"]])
     shown = np.flatnonzero(sample.visible_areas > 0)
+    hidden = [int(i) for i in sample.instance_ids[hidden_in_frame(sample.depth, sample.visible_masks, config.gap)]]
     out = []
     for target in shown:
         others = shown[shown != target]
         for version in range(config.per_object if len(others) else 0):
-            made = paste(sample, int(target), int(rng.choice(others)), rng, config, version)
+            made = paste(sample, int(target), int(rng.choice(others)), rng, config, version, hidden=hidden)
             if made is not None:
                 out.append((made, task["split"]))
     return out

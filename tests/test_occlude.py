@@ -5,7 +5,7 @@ from convert_fixtures import digest, run_cli
 from real_fixtures import toy_frames, write_panel
 
 import manifests
-from converters.occlusion_paste import PASTED, choose_shift
+from converters.occlusion_paste import HIDDEN_RING, PASTED, choose_shift, hidden_in_frame
 
 
 @pytest.fixture(scope="module")
@@ -48,7 +48,24 @@ def test_target_keeps_its_mask_as_amodal_and_loses_the_pasted_pixels(frames, tmp
         both = pasted & (original.depth > 0) & (s.depth > 0)
         assert (s.depth[both] <= original.depth[both] - paste["gap"] + 1e-6).all()   # in front where it covers
         assert paste["depth_shift"] <= 0
+        hidden = hidden_in_frame(original.depth, original.visible_masks, paste["gap"])
+        assert paste["hidden_in_frame"] == [int(i) for i in original.instance_ids[hidden]]
     assert run_cli("manifest", "validate", tmp_path / "occ") == 0
+
+
+def test_an_object_behind_a_nearer_one_is_hidden_in_the_frame():
+    depth = np.full((40, 60), 1.0, np.float32)        # the table
+    back, front, alone = (np.zeros((40, 60), bool) for _ in range(3))
+    back[10:30, 5:25] = True                           # 0.90 m, its right side against the front one
+    front[10:30, 25:35] = True                         # 0.85 m: 5 cm nearer
+    alone[10:30, 45:55] = True                         # 0.90 m, table all round
+    depth[back], depth[front], depth[alone] = 0.90, 0.85, 0.90
+    visible = np.stack([back, front, alone])
+    assert hidden_in_frame(depth, visible, 0.02).tolist() == [True, False, False]
+    assert hidden_in_frame(depth, visible, 0.06).tolist() == [False, False, False]   # a step under the gap
+    holes = depth.copy()
+    holes[:, 25:25 + HIDDEN_RING] = 0                  # the sensor sees nothing where the two meet
+    assert hidden_in_frame(holes, visible, 0.02).tolist() == [False, False, False]
 
 
 def test_the_same_seed_gives_the_same_dataset(frames, tmp_path):

@@ -74,6 +74,14 @@ def test_the_benchmark_runs_end_to_end(benchmark):
     visible = report["amodal"]["visible"]
     assert visible["occluded_instances"] > 0 and visible["miou_occ"] == 0.0   # the visible mask completes nothing
     assert "## Real frames" in printed and "| **panel** |" in printed and f"> {LABELS_NOTE}\n" in printed
+    for scores in report["amodal"].values():
+        groups = scores["by_group"]
+        assert list(groups) == ["covered", "free", "hidden_in_frame"]
+        assert sum(g["instances"] for g in groups.values()) == scores["instances"]
+        assert groups["covered"]["instances"] == groups["covered"]["occluded_instances"] == scores["occluded_instances"]
+        assert groups["free"]["occluded_instances"] == groups["hidden_in_frame"]["occluded_instances"] == 0
+    assert visible["by_group"]["free"]["miou_full"] == 100.0   # amodal = visible where nothing was pasted
+    assert f"| not covered, outline free ({report['amodal']['visible']['by_group']['free']['instances']}) |" in printed
 
 
 def test_the_demo_section_has_the_benchmark_figures(setup, benchmark):

@@ -23,10 +23,11 @@ Report (a JSON-ready dict, scores in percent, ``null`` where there was nothing t
   project's F@.75 of ``amodal.evaluation.metrics.match_prf``), and ``panel``: the counts summed,
   recall and precision of the sums, F@.75 the mean over frames (as the segmenter's validation,
   ``amodal.segment.evaluate.visible_scores``);
-- ``amodal``: ``{method: {instances, occluded_instances, miou_full, miou_occ}}`` for each honest
-  baseline (``amodal.evaluation.baselines.honest_baselines``) and ``lacnet``, in that order, the
+- ``amodal``: ``{method: {instances, occluded_instances, miou_full, miou_occ, by_group}}`` for each
+  honest baseline (``amodal.evaluation.baselines.honest_baselines``) and ``lacnet``, in that order, the
   per-instance protocol of ``amodal.evaluation.evaluate`` fed the ground-truth visible masks of the
-  occluded versions.
+  occluded versions; ``by_group``: the same four figures for the instances of each of
+  :data:`GROUPS`, ``null`` when the occluded versions do not record ``hidden_in_frame``.
 """
 from __future__ import annotations
 
@@ -51,6 +52,10 @@ OCCLUSION = {"cover": (0.2, 0.5), "per_object": 2, "seed": 0}  # the occluded ve
 COUNTS = ("labels", "detections", "hits")
 LABELS_HEADING = "How the labels were made"
 REPORT = "eval/real-frames.json"  # where a demo folder keeps its report
+# by_group's instances: those with a hidden part (on converted real frames: what the paste covered);
+# those without whose outline meets nothing nearer in the frame; those without that the frame already
+# shows partly hidden (converters.occlusion_paste.hidden_in_frame), whose amodal = visible may be too small
+GROUPS = ("covered", "free", "hidden_in_frame")
 
 
 def in_percent(scores: dict) -> dict:
@@ -72,10 +77,39 @@ def segmenter_scores(source: VisibleSource, dataset: manifests.Dataset) -> dict:
     return {"frames": rows, "panel": panel}
 
 
+def hidden_ids(dataset: manifests.Dataset) -> dict[str, set[int]] | None:
+    """Each occluded version's ``hidden_in_frame`` instance ids by key; None when a version does
+    not record them."""
+    found = {}
+    for i in range(len(dataset)):
+        sample = dataset[i]
+        ids = (sample.meta or {}).get("occlusion_paste", {}).get("hidden_in_frame")
+        if ids is None:
+            return None
+        found[sample.key] = {int(v) for v in ids}
+    return found
+
+
+def group_scores(rows: list[dict], hidden: dict[str, set[int]] | None) -> dict | None:
+    """The per-instance summary of each of :data:`GROUPS` from ``evaluate``'s ``per_instance`` rows."""
+    from amodal.evaluation.runner import breakdown
+    if hidden is None:
+        return None
+    groups = np.array([GROUPS[0] if r["iou_occ"] is not None else
+                       GROUPS[2] if r["instance_id"] in hidden[r["key"]] else GROUPS[1] for r in rows])
+    fraction = [np.array([(r[k] or 0.0) / 100.0 for r in rows]) for k in ("iou_full", "iou_occ")]
+    return breakdown(groups, list(GROUPS), *fraction, np.array([r["iou_occ"] is not None for r in rows], dtype=bool))
+
+
 def amodal_scores(dataset: manifests.Dataset, predictors: dict[str, Predictor]) -> dict:
-    """Each predictor's per-instance summary (``amodal.evaluation.evaluate``'s ``instance``) on ``dataset``."""
+    """Each predictor's per-instance summary (``amodal.evaluation.evaluate``'s ``instance``) on
+    ``dataset``, with its ``by_group``."""
     from amodal.evaluation import evaluate
-    return {name: evaluate(dataset, predictor, name=name)["instance"] for name, predictor in predictors.items()}
+    hidden, out = hidden_ids(dataset), {}
+    for name, predictor in predictors.items():
+        report = evaluate(dataset, predictor, name=name)
+        out[name] = {**report["instance"], "by_group": group_scores(report["per_instance"], hidden)}
+    return out
 
 
 def labels_note(panel: Path) -> str:

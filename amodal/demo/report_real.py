@@ -28,6 +28,24 @@ def amodal_table(amodal: dict) -> str:
     return "\n".join(lines) + "\n"
 
 
+GROUP_HEADS = {"covered": "covered by the paste", "free": "not covered, outline free",
+               "hidden_in_frame": "not covered, partly hidden in the frame"}
+
+
+def group_table(amodal: dict) -> str:
+    """mIoU full of each method on each instance group of ``by_group`` (counts in the header);
+    empty when the report has no groups."""
+    first = next(iter(amodal.values()), {}).get("by_group")
+    if not first:
+        return ""
+    lines = ["| method | " + " | ".join(f"{GROUP_HEADS[g]} ({s['instances']})" for g, s in first.items()) + " |",
+             "|---|" + "---|" * len(first)]
+    for name in table_order(amodal):
+        scores = " | ".join(pct(amodal[name]["by_group"][g]["miou_full"]) for g in first)
+        lines.append(f"| {EVAL_NAMES.get(name, name)} | {scores} |")
+    return "\n".join(lines) + "\n"
+
+
 def real_section(report: dict) -> list[str]:
     """The markdown lines of the real-frames section of ``report`` (``panel_report``'s)."""
     st, occ = report["settings"], report["settings"]["occlusion"]
@@ -43,4 +61,8 @@ def real_section(report: dict) -> list[str]:
             f"per object, seed {occ['seed']}; {versions['instances']} instances). An object's amodal mask is "
             "its visible mask before the paste, so only the pasted occlusion is scored (objects the paste left "
             "alone count in mIoU full with amodal = visible); ground-truth visible masks fed:", "",
-            amodal_table(report["amodal"])]
+            amodal_table(report["amodal"]),
+            *(["mIoU full by instance group: an object the paste left alone whose outline meets something at "
+               "least the paste's gap nearer on a tenth or more of it is one the frame already shows partly hidden, "
+               "and its visible mask, taken as its amodal mask, may be too small:", "", groups]
+              if (groups := group_table(report["amodal"])) else [])]
