@@ -24,7 +24,7 @@ One output sample per version, key ``<source key>_t<target id>_v<version>``, spl
   ``depth_shift`` metres, ``covered`` (the share of the target's visible area now hidden),
   ``requested`` (the share drawn), ``cover``, ``gap``, ``seed`` and ``hidden_in_frame``: the ids of
   the source instances that the source frame already shows partly hidden (:func:`hidden_in_frame`;
-  for a source whose amodal masks were unknown their amodal masks, the visible ones, are too small).
+  for a source whose amodal masks were unknown their amodal masks, the visible ones, may be too small).
 
 The shift is drawn among those that keep the whole copy inside the image, cover a share inside
 ``cover`` and come within ``TOLERANCE`` of the share drawn as near as any does; a version that no
