@@ -142,12 +142,13 @@ def hidden_in_frame(depth: np.ndarray, visible: np.ndarray, gap: float) -> np.nd
     ring_kernel = np.ones((2 * HIDDEN_RING + 1,) * 2, np.uint8)
     near_kernel = np.ones((2 * HIDDEN_RING + 3,) * 2, np.uint8)
     far = np.float32(np.inf)
+    measured = depth > 0
     out = np.zeros(len(visible), dtype=bool)
     for k, mask in enumerate(visible):
         ring = cv2.dilate(mask.astype(np.uint8), ring_kernel).astype(bool) & ~mask
-        inside = np.where(mask & (depth > 0), depth, far).astype(np.float32)
+        inside = np.where(mask & measured, depth, far).astype(np.float32)
         nearest = cv2.erode(inside, near_kernel, borderValue=float(far))   # min over the neighbourhood
-        valid = ring & (depth > 0) & np.isfinite(nearest)
+        valid = ring & measured & np.isfinite(nearest)
         out[k] = valid.any() and float(np.mean(depth[valid] < nearest[valid] - gap)) >= HIDDEN_SHARE
     return out
 

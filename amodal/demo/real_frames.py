@@ -95,10 +95,11 @@ def group_scores(rows: list[dict], hidden: dict[str, set[int]] | None) -> dict |
     from amodal.evaluation.runner import breakdown
     if hidden is None:
         return None
-    groups = np.array([GROUPS[0] if r["iou_occ"] is not None else
-                       GROUPS[2] if r["instance_id"] in hidden[r["key"]] else GROUPS[1] for r in rows])
+    has_occ = np.array([r["iou_occ"] is not None for r in rows], dtype=bool)
+    groups = np.array([GROUPS[0] if has else GROUPS[2] if r["instance_id"] in hidden[r["key"]] else GROUPS[1]
+                       for r, has in zip(rows, has_occ)])
     fraction = [np.array([(r[k] or 0.0) / 100.0 for r in rows]) for k in ("iou_full", "iou_occ")]
-    return breakdown(groups, list(GROUPS), *fraction, np.array([r["iou_occ"] is not None for r in rows], dtype=bool))
+    return breakdown(groups, list(GROUPS), *fraction, has_occ)
 
 
 def amodal_scores(dataset: manifests.Dataset, predictors: dict[str, Predictor]) -> dict:

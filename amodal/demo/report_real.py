@@ -3,6 +3,7 @@ tables of :func:`amodal.demo.real_frames.panel_report`, with the panel's size an
 were made beside them."""
 from __future__ import annotations
 
+from amodal.demo.real_frames import GROUPS
 from amodal.demo.report_tables import EVAL_NAMES, pct
 from amodal.evaluation.baselines import table_order
 
@@ -28,8 +29,8 @@ def amodal_table(amodal: dict) -> str:
     return "\n".join(lines) + "\n"
 
 
-GROUP_HEADS = {"covered": "covered by the paste", "free": "not covered, outline free",
-               "hidden_in_frame": "not covered, partly hidden in the frame"}
+GROUP_HEADS = dict(zip(GROUPS, ("covered by the paste", "not covered, outline free",
+                                "not covered, partly hidden in the frame")))
 
 
 def group_table(amodal: dict) -> str:
